@@ -1,0 +1,309 @@
+//! Reconstruction filters (DESIGN §4): separable kernels `H(x, y) = h(x) h(y)` of finite
+//! support `[-r, r]` in pixel units with `∫h = 1`, their exact partial sums
+//! `S(t) = ∫_{-r}^{t} h` (Crow's running sums behind equation (5)), and the discrete point
+//! kernels of Crow's Fig. 5 and Fig. 6.
+//!
+//! Every continuous kernel here is symmetric. The polynomial kernels (box, tents, Mitchell) are
+//! stored as piecewise polynomials in `|t|` between knots, so `S` is exact to rounding and the
+//! exact coverage evaluator (§5) can split edges at the knots.
+
+mod discrete;
+mod table;
+
+pub use discrete::DiscreteKernel;
+pub use table::PartialSumTable;
+
+use std::fmt;
+use std::str::FromStr;
+
+/// A separable, symmetric reconstruction kernel `h` (pixel units).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub enum Filter {
+    /// `h = 1` on `[-½, ½]`: plain area coverage.
+    Box,
+    /// Triangle with a base of one sample interval (`r = ½`), Crow Fig. 7.
+    Tent1,
+    /// Triangle with a base of two sample intervals (`r = 1`), Crow Fig. 8.
+    Tent2,
+    /// Gaussian of standard deviation `σ = ½`, truncated at `r = 1.5` with the boundary value
+    /// subtracted (so `h` is continuous and zero at `±r`) and renormalized.
+    Gaussian,
+    /// Mitchell–Netravali cubic with `B = C = ⅓` (`r = 2`); has negative lobes.
+    Mitchell,
+}
+
+/// Gaussian standard deviation, pixels.
+const GAUSSIAN_SIGMA: f64 = 0.5;
+/// Gaussian truncation radius, pixels (3σ).
+const GAUSSIAN_RADIUS: f64 = 1.5;
+/// Mitchell–Netravali parameters.
+const MITCHELL_B: f64 = 1.0 / 3.0;
+const MITCHELL_C: f64 = 1.0 / 3.0;
+
+/// One polynomial piece of a symmetric kernel: `h(t) = Σ c[k] |t|^k` for `|t|` in `[lo, hi]`.
+#[derive(Clone, Copy, Debug)]
+struct Piece {
+    lo: f64,
+    hi: f64,
+    coeffs: [f64; 4],
+}
+
+impl Piece {
+    fn eval(&self, u: f64) -> f64 {
+        let c = &self.coeffs;
+        ((c[3] * u + c[2]) * u + c[1]) * u + c[0]
+    }
+    /// `∫_lo^u` of the piece.
+    fn integral_to(&self, u: f64) -> f64 {
+        let anti = |x: f64| {
+            let c = &self.coeffs;
+            (((c[3] / 4.0 * x + c[2] / 3.0) * x + c[1] / 2.0) * x + c[0]) * x
+        };
+        anti(u) - anti(self.lo)
+    }
+}
+
+const fn piece(lo: f64, hi: f64, coeffs: [f64; 4]) -> Piece {
+    Piece { lo, hi, coeffs }
+}
+
+const BOX_PIECES: [Piece; 1] = [piece(0.0, 0.5, [1.0, 0.0, 0.0, 0.0])];
+// Tent of radius r: h = (1 - u/r)/r.
+const TENT1_PIECES: [Piece; 1] = [piece(0.0, 0.5, [2.0, -4.0, 0.0, 0.0])];
+const TENT2_PIECES: [Piece; 1] = [piece(0.0, 1.0, [1.0, -1.0, 0.0, 0.0])];
+const B: f64 = MITCHELL_B;
+const C: f64 = MITCHELL_C;
+const MITCHELL_PIECES: [Piece; 2] = [
+    piece(
+        0.0,
+        1.0,
+        [
+            (6.0 - 2.0 * B) / 6.0,
+            0.0,
+            (-18.0 + 12.0 * B + 6.0 * C) / 6.0,
+            (12.0 - 9.0 * B - 6.0 * C) / 6.0,
+        ],
+    ),
+    piece(
+        1.0,
+        2.0,
+        [
+            (8.0 * B + 24.0 * C) / 6.0,
+            (-12.0 * B - 48.0 * C) / 6.0,
+            (6.0 * B + 30.0 * C) / 6.0,
+            (-B - 6.0 * C) / 6.0,
+        ],
+    ),
+];
+
+impl Filter {
+    /// Every kernel, in a fixed order (for listings and tests).
+    pub const ALL: [Filter; 5] = [
+        Filter::Box,
+        Filter::Tent1,
+        Filter::Tent2,
+        Filter::Gaussian,
+        Filter::Mitchell,
+    ];
+
+    /// The name used on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Filter::Box => "box",
+            Filter::Tent1 => "tent1",
+            Filter::Tent2 => "tent2",
+            Filter::Gaussian => "gaussian",
+            Filter::Mitchell => "mitchell",
+        }
+    }
+
+    /// Support radius `r` in pixels: `h(t) = 0` for `|t| ≥ r`.
+    pub fn radius(self) -> f64 {
+        match self {
+            Filter::Box | Filter::Tent1 => 0.5,
+            Filter::Tent2 => 1.0,
+            Filter::Gaussian => GAUSSIAN_RADIUS,
+            Filter::Mitchell => 2.0,
+        }
+    }
+
+    fn pieces(self) -> Option<&'static [Piece]> {
+        match self {
+            Filter::Box => Some(&BOX_PIECES),
+            Filter::Tent1 => Some(&TENT1_PIECES),
+            Filter::Tent2 => Some(&TENT2_PIECES),
+            Filter::Mitchell => Some(&MITCHELL_PIECES),
+            Filter::Gaussian => None,
+        }
+    }
+
+    /// Highest polynomial degree of `h` on a piece between knots, or `None` when `h` is not
+    /// piecewise polynomial (Gaussian).
+    pub fn polynomial_degree(self) -> Option<u32> {
+        match self {
+            Filter::Box => Some(0),
+            Filter::Tent1 | Filter::Tent2 => Some(1),
+            Filter::Mitchell => Some(3),
+            Filter::Gaussian => None,
+        }
+    }
+
+    /// The knots of `h` in `[-r, r]`, ascending, ends included: `h` is smooth between them.
+    /// A Gaussian has only its ends.
+    pub fn knots(self) -> Vec<f64> {
+        let r = self.radius();
+        match self.pieces() {
+            None => vec![-r, r],
+            Some(pieces) => {
+                // Pieces are polynomials in |t|: odd powers kink at 0 unless the piece is constant.
+                let mut k: Vec<f64> = pieces.iter().rev().map(|p| -p.hi).collect();
+                if self.polynomial_degree() != Some(0) {
+                    k.push(0.0);
+                }
+                k.extend(pieces.iter().map(|p| p.hi));
+                k
+            }
+        }
+    }
+
+    /// `h(t)`, zero outside `(-r, r)`.
+    pub fn eval(self, t: f64) -> f64 {
+        let u = t.abs();
+        if u >= self.radius() {
+            return 0.0;
+        }
+        match self.pieces() {
+            Some(pieces) => pieces
+                .iter()
+                .find(|p| u <= p.hi)
+                .map_or(0.0, |p| p.eval(u)),
+            None => gaussian::eval(u),
+        }
+    }
+
+    /// The exact partial sum `S(t) = ∫_{-r}^{t} h`: 0 at `-r`, 1 at `r`, ½ at 0.
+    pub fn partial_sum(self, t: f64) -> f64 {
+        let r = self.radius();
+        if t <= -r {
+            return 0.0;
+        }
+        if t >= r {
+            return 1.0;
+        }
+        let u = t.abs();
+        let half = match self.pieces() {
+            Some(pieces) => {
+                let mut acc = 0.0;
+                for p in pieces {
+                    if u <= p.lo {
+                        break;
+                    }
+                    acc += p.integral_to(u.min(p.hi));
+                }
+                acc
+            }
+            None => gaussian::integral_from_zero(u),
+        };
+        if t >= 0.0 { 0.5 + half } else { 0.5 - half }
+    }
+
+    /// The weight of the 1-D interval `[t0, t1]` (relative to the pixel centre):
+    /// `S(t1) - S(t0)`.
+    pub fn interval_weight(self, t0: f64, t1: f64) -> f64 {
+        self.partial_sum(t1) - self.partial_sum(t0)
+    }
+
+    /// The weight of the rectangle `[x0, x1] × [y0, y1]` (relative to the pixel centre):
+    /// Crow's equation (5) without the intensity.
+    pub fn rect_weight(self, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
+        self.interval_weight(x0, x1) * self.interval_weight(y0, y1)
+    }
+}
+
+impl fmt::Display for Filter {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A filter name that is not one of [`Filter::ALL`].
+#[derive(Debug, thiserror::Error)]
+#[error("unknown filter `{0}` (expected one of: box, tent1, tent2, gaussian, mitchell)")]
+pub struct UnknownFilter(pub String);
+
+impl FromStr for Filter {
+    type Err = UnknownFilter;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Filter::ALL
+            .into_iter()
+            .find(|f| f.name() == s)
+            .ok_or_else(|| UnknownFilter(s.to_string()))
+    }
+}
+
+/// The truncated, shifted Gaussian: `h(u) = (exp(-u²/2σ²) - exp(-r²/2σ²)) / Z`.
+mod gaussian {
+    use super::{GAUSSIAN_RADIUS as R, GAUSSIAN_SIGMA as SIGMA};
+
+    fn edge_value() -> f64 {
+        (-R * R / (2.0 * SIGMA * SIGMA)).exp()
+    }
+
+    /// `∫_0^u` of the unnormalized kernel.
+    fn raw_integral(u: f64) -> f64 {
+        SIGMA * (std::f64::consts::PI / 2.0).sqrt() * erf(u / (SIGMA * std::f64::consts::SQRT_2))
+            - edge_value() * u
+    }
+
+    fn normalizer() -> f64 {
+        2.0 * raw_integral(R)
+    }
+
+    pub(super) fn eval(u: f64) -> f64 {
+        ((-u * u / (2.0 * SIGMA * SIGMA)).exp() - edge_value()) / normalizer()
+    }
+
+    pub(super) fn integral_from_zero(u: f64) -> f64 {
+        raw_integral(u) / normalizer()
+    }
+
+    /// `erf(x)` by its Maclaurin series; the arguments here stay below 2.2, where 60 terms
+    /// reach full `f64` precision.
+    pub(super) fn erf(x: f64) -> f64 {
+        let x2 = x * x;
+        let mut term = x; // (-1)^n x^(2n+1) / n!
+        let mut sum = x;
+        for n in 1..80 {
+            term *= -x2 / n as f64;
+            let add = term / (2 * n + 1) as f64;
+            sum += add;
+            if add.abs() < 1e-18 {
+                break;
+            }
+        }
+        sum * 2.0 / std::f64::consts::PI.sqrt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn erf_matches_known_values() {
+        assert!((gaussian::erf(0.5) - 0.520_499_877_813_046_5).abs() < 1e-14);
+        assert!((gaussian::erf(2.0) - 0.995_322_265_018_952_7).abs() < 1e-14);
+    }
+
+    #[test]
+    fn knots_are_sorted_and_span_the_support() {
+        for f in Filter::ALL {
+            let k = f.knots();
+            assert_eq!(k[0], -f.radius());
+            assert_eq!(*k.last().unwrap(), f.radius());
+            assert!(k.windows(2).all(|w| w[0] < w[1]), "{f}: {k:?}");
+        }
+        assert_eq!(Filter::Mitchell.knots(), vec![-2.0, -1.0, 0.0, 1.0, 2.0]);
+        assert_eq!(Filter::Box.knots(), vec![-0.5, 0.5]);
+    }
+}

@@ -1,0 +1,260 @@
+//! The resolved screen-space scene every method renders (DESIGN §2): convex polygons in pixel
+//! coordinates (x right, y down, pixel `(i, j)` is `[i, i+1] × [j, j+1]`), each with a depth
+//! plane and a colour plane, a stable id, the surface it came from and the source-vertex keys
+//! that the adjacent-polygon list follows.
+//!
+//! Invariants, established by `geometry::project` and relied on by every tiler:
+//! - every polygon is convex with at least 3 vertices and a positive signed (shoelace) area in
+//!   pixel coordinates, i.e. clockwise as seen on the screen (Crow's order: the vertex before
+//!   the top vertex starts the left edge);
+//! - all coordinates are finite; depth `z` is in `[0, 1]`, smaller nearer;
+//! - `z` and the colour are affine functions of `(x, y)` over the polygon (stored as planes).
+
+use glam::{DVec2, Vec3};
+
+use crate::scene::Rgb;
+
+/// Stable polygon id: its index in [`ScreenScene::polygons`], assigned in scene order
+/// (mesh by mesh, polygon by polygon, clipped pieces in order), never by arrival order.
+pub type PolygonId = u32;
+
+/// An affine function `a·x + b·y + c` of pixel coordinates.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Plane {
+    pub a: f64,
+    pub b: f64,
+    pub c: f64,
+}
+
+impl Plane {
+    /// Value at `(x, y)`.
+    #[inline]
+    pub fn at(&self, x: f64, y: f64) -> f64 {
+        self.a * x + self.b * y + self.c
+    }
+
+    /// The least-squares plane through `(x, y, value)` triples: exact when the values are
+    /// affine (always so for three points).
+    pub fn fit(points: &[(DVec2, f64)]) -> Plane {
+        let n = points.len() as f64;
+        let mean_p = points.iter().map(|p| p.0).sum::<DVec2>() / n;
+        let mean_v = points.iter().map(|p| p.1).sum::<f64>() / n;
+        let (mut sxx, mut sxy, mut syy, mut sxv, mut syv) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for (p, v) in points {
+            let d = *p - mean_p;
+            let dv = v - mean_v;
+            sxx += d.x * d.x;
+            sxy += d.x * d.y;
+            syy += d.y * d.y;
+            sxv += d.x * dv;
+            syv += d.y * dv;
+        }
+        let det = sxx * syy - sxy * sxy;
+        if det.abs() <= f64::EPSILON * (sxx * syy).abs() || det == 0.0 {
+            return Plane {
+                a: 0.0,
+                b: 0.0,
+                c: mean_v,
+            };
+        }
+        let a = (sxv * syy - syv * sxy) / det;
+        let b = (syv * sxx - sxv * sxy) / det;
+        Plane {
+            a,
+            b,
+            c: mean_v - a * mean_p.x - b * mean_p.y,
+        }
+    }
+}
+
+/// An affine colour over the screen: one [`Plane`] per channel.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct ColorPlane {
+    pub r: Plane,
+    pub g: Plane,
+    pub b: Plane,
+}
+
+impl ColorPlane {
+    /// A constant colour.
+    pub fn constant(c: Rgb) -> Self {
+        let p = |v: f32| Plane {
+            a: 0.0,
+            b: 0.0,
+            c: v as f64,
+        };
+        Self {
+            r: p(c.x),
+            g: p(c.y),
+            b: p(c.z),
+        }
+    }
+
+    /// Colour at `(x, y)`.
+    #[inline]
+    pub fn at(&self, x: f64, y: f64) -> Rgb {
+        Vec3::new(
+            self.r.at(x, y) as f32,
+            self.g.at(x, y) as f32,
+            self.b.at(x, y) as f32,
+        )
+    }
+
+    /// True when the colour does not vary over the screen.
+    pub fn is_constant(&self) -> bool {
+        [self.r, self.g, self.b]
+            .iter()
+            .all(|p| p.a == 0.0 && p.b == 0.0)
+    }
+}
+
+/// One vertex of a screen polygon.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScreenVertex {
+    /// Pixel coordinates.
+    pub pos: DVec2,
+    /// Depth in `[0, 1]`, smaller nearer.
+    pub z: f64,
+    /// Shaded linear colour.
+    pub color: Rgb,
+    /// Key of the source vertex: `mesh vertex offset + index` for mesh vertices, or a fresh
+    /// key (never shared) for vertices the near-plane clip created. Adjacency matches edges
+    /// by these keys.
+    pub key: u32,
+}
+
+/// Which way a polygon faced the camera before its vertices were put in screen order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Facing {
+    Front,
+    /// Back-facing but kept because its material is double-sided.
+    Back,
+}
+
+/// One convex polygon in pixel space.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScreenPolygon {
+    pub id: PolygonId,
+    /// The surface (mesh) it belongs to.
+    pub surface: u32,
+    /// Index of the source polygon within its mesh.
+    pub source: u32,
+    pub facing: Facing,
+    /// Vertices in screen-clockwise order (positive shoelace area, y down).
+    pub vertices: Vec<ScreenVertex>,
+    /// Depth as a function of `(x, y)`.
+    pub depth: Plane,
+    /// Colour as a function of `(x, y)` (fitted through the vertex colours).
+    pub color: ColorPlane,
+}
+
+impl ScreenPolygon {
+    /// Vertex positions.
+    pub fn points(&self) -> impl ExactSizeIterator<Item = DVec2> + '_ {
+        self.vertices.iter().map(|v| v.pos)
+    }
+
+    /// Vertex positions collected.
+    pub fn point_vec(&self) -> Vec<DVec2> {
+        self.points().collect()
+    }
+
+    /// Signed area (positive for valid screen polygons).
+    pub fn area(&self) -> f64 {
+        super::clip::signed_area(&self.point_vec())
+    }
+
+    /// Axis-aligned bounds `(min, max)`.
+    pub fn bounds(&self) -> (DVec2, DVec2) {
+        let mut lo = DVec2::splat(f64::INFINITY);
+        let mut hi = DVec2::splat(f64::NEG_INFINITY);
+        for p in self.points() {
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+        (lo, hi)
+    }
+}
+
+/// Counts from projection, reported with every render.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct ProjectionStats {
+    /// Source polygons seen.
+    pub input_polygons: u64,
+    /// Back-facing polygons dropped.
+    pub culled: u64,
+    /// Polygons that crossed the near plane and were clipped.
+    pub near_clipped: u64,
+    /// Polygons wholly behind the near plane or beyond the far plane.
+    pub outside_depth_range: u64,
+    /// Polygons of zero area (or non-finite) skipped.
+    pub degenerate: u64,
+    /// Non-convex projected polygons split into triangles.
+    pub triangulated: u64,
+}
+
+/// The screen-space scene: what every method renders.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScreenScene {
+    pub width: u32,
+    pub height: u32,
+    /// Linear RGB behind everything.
+    pub background: Rgb,
+    /// Polygons; `polygons[k].id == k`.
+    pub polygons: Vec<ScreenPolygon>,
+    pub stats: ProjectionStats,
+}
+
+impl ScreenScene {
+    /// An empty scene.
+    pub fn new(width: u32, height: u32, background: Rgb) -> Self {
+        Self {
+            width,
+            height,
+            background,
+            polygons: Vec::new(),
+            stats: ProjectionStats::default(),
+        }
+    }
+
+    /// Number of pixels.
+    pub fn pixel_count(&self) -> usize {
+        self.width as usize * self.height as usize
+    }
+
+    /// Appends a polygon given in screen space (pixel coordinates) with a constant colour and
+    /// depth, putting its vertices in screen-clockwise order; returns its id, or `None` when it
+    /// is degenerate (zero area) or not convex. Keys are fresh. For tests and 2-D scenes.
+    pub fn push_flat(&mut self, points: &[DVec2], z: f64, color: Rgb) -> Option<PolygonId> {
+        let mut pts = points.to_vec();
+        let area = super::clip::signed_area(&pts);
+        if area == 0.0 || !area.is_finite() || !super::clip::is_convex(&pts) {
+            return None;
+        }
+        if area < 0.0 {
+            pts.reverse();
+        }
+        let base_key = u32::MAX - (self.polygons.len() as u32 * 64 + 64);
+        let id = self.polygons.len() as PolygonId;
+        let vertices = pts
+            .iter()
+            .enumerate()
+            .map(|(k, &pos)| ScreenVertex {
+                pos,
+                z,
+                color,
+                key: base_key + k as u32,
+            })
+            .collect();
+        self.polygons.push(ScreenPolygon {
+            id,
+            surface: id,
+            source: 0,
+            facing: Facing::Front,
+            vertices,
+            depth: Plane { a: 0.0, b: 0.0, c: z },
+            color: ColorPlane::constant(color),
+        });
+        Some(id)
+    }
+}

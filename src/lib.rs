@@ -1,0 +1,17 @@
+//! # prefilter
+//!
+//! Anti-aliased rasterization after F. C. Crow, "The Aliasing Problem in Computer-Generated
+//! Shaded Images" (CACM 1977). A [`Scene`](scene::Scene) (built-in pattern or glTF file) is
+//! transformed, lit at its vertices, clipped to the near plane, projected and culled into a
+//! [`ScreenScene`](geometry::ScreenScene) of convex polygons in pixel space; a
+//! [`Method`](raster::Method) renders that with a [`Filter`](filter::Filter) into a
+//! [`LinearImage`](imaging::LinearImage) with [`RenderStats`](raster::RenderStats); the image
+//! is encoded (PNG through the sRGB curve, EXR linear) and measured against a reference.
+
+pub mod coverage;
+pub mod filter;
+pub mod geometry;
+pub mod imaging;
+pub mod metrics;
+pub mod raster;
+pub mod scene;

@@ -1,0 +1,1 @@
+//! Errors against a reference, in linear light (DESIGN §9).

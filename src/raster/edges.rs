@@ -1,0 +1,1 @@
+//! The edge walk shared by the tilers.

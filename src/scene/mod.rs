@@ -1,0 +1,202 @@
+//! The world-space scene model: meshes of indexed convex polygons, materials, one camera, a
+//! directional light plus ambient, and the image size and background that the scene asks for.
+//! A `Scene` comes from a built-in pattern ([`patterns`]) or a glTF file ([`gltf`]); the
+//! projection stage (`geometry::project`) turns it into the `ScreenScene` every method sees.
+
+pub mod gltf;
+pub mod patterns;
+
+use glam::{Mat4, Vec3};
+
+/// Linear RGB, `f32` per channel.
+pub type Rgb = Vec3;
+
+/// Everything needed to render one image.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// Meshes in world space (node transforms already applied).
+    pub meshes: Vec<Mesh>,
+    /// Materials, indexed by [`Mesh::material`].
+    pub materials: Vec<Material>,
+    pub camera: Camera,
+    pub lighting: Lighting,
+    /// Linear RGB behind everything.
+    pub background: Rgb,
+    /// The image size the scene was made for, pixels.
+    pub width: u32,
+    pub height: u32,
+}
+
+/// A mesh of convex, planar polygons sharing an indexed vertex array. Shared vertex indices
+/// are what the adjacent-polygon list (DESIGN §6) follows; vertices split where normals or
+/// colours jump mark creases and colour boundaries.
+#[derive(Clone, Debug, Default)]
+pub struct Mesh {
+    /// World-space positions.
+    pub positions: Vec<Vec3>,
+    /// Optional per-vertex unit normals (world space). Without them lit polygons are shaded
+    /// with their face normal.
+    pub normals: Option<Vec<Vec3>>,
+    /// Optional per-vertex linear colours, multiplied into the material's base colour.
+    pub colors: Option<Vec<Rgb>>,
+    /// Vertex indices of all polygons, concatenated.
+    pub indices: Vec<u32>,
+    /// Polygon `k` is `indices[offsets[k]..offsets[k + 1]]`; `offsets[0] = 0`.
+    pub offsets: Vec<u32>,
+    /// Index into [`Scene::materials`].
+    pub material: usize,
+}
+
+impl Mesh {
+    /// An empty mesh using `material`.
+    pub fn new(material: usize) -> Self {
+        Self {
+            offsets: vec![0],
+            material,
+            ..Self::default()
+        }
+    }
+
+    /// Appends a vertex and returns its index.
+    pub fn push_vertex(&mut self, position: Vec3) -> u32 {
+        self.positions.push(position);
+        (self.positions.len() - 1) as u32
+    }
+
+    /// Appends a vertex with a colour (the mesh must carry colours for all its vertices).
+    pub fn push_colored_vertex(&mut self, position: Vec3, color: Rgb) -> u32 {
+        self.colors.get_or_insert_with(Vec::new).push(color);
+        self.push_vertex(position)
+    }
+
+    /// Appends a polygon given by vertex indices, in either winding (the winding decides which
+    /// side faces the viewer, counter-clockwise seen from the front as in glTF).
+    pub fn push_polygon(&mut self, vertices: &[u32]) {
+        self.indices.extend_from_slice(vertices);
+        self.offsets.push(self.indices.len() as u32);
+    }
+
+    /// Appends a polygon of new vertices at `positions`.
+    pub fn push_polygon_at(&mut self, positions: &[Vec3]) {
+        let first = self.positions.len() as u32;
+        self.positions.extend_from_slice(positions);
+        let idx: Vec<u32> = (first..first + positions.len() as u32).collect();
+        self.push_polygon(&idx);
+    }
+
+    /// Number of polygons.
+    pub fn polygon_count(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    /// The vertex indices of polygon `k`.
+    pub fn polygon(&self, k: usize) -> &[u32] {
+        &self.indices[self.offsets[k] as usize..self.offsets[k + 1] as usize]
+    }
+
+    /// All polygons in order.
+    pub fn polygons(&self) -> impl Iterator<Item = &[u32]> {
+        (0..self.polygon_count()).map(|k| self.polygon(k))
+    }
+}
+
+/// Surface appearance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Material {
+    /// Linear RGB base colour.
+    pub base_color: Rgb,
+    /// Lit by the scene's light and ambient; unlit materials show `base_color` as it is.
+    pub lit: bool,
+    /// Rendered from both sides (not back-face culled).
+    pub double_sided: bool,
+}
+
+impl Material {
+    /// An unlit, single-sided material of one colour: what most test patterns use.
+    pub const fn unlit(base_color: Rgb) -> Self {
+        Self {
+            base_color,
+            lit: false,
+            double_sided: false,
+        }
+    }
+}
+
+/// How camera space maps to the image. The camera looks down `-Z` of camera space with `+Y`
+/// up, as in glTF.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// Orthographic with half-extents `xmag`, `ymag` (world units). `xmag = W/2`,
+    /// `ymag = H/2` maps world `(X, Y)` to pixel `(X + W/2, H/2 - Y)` (DESIGN §1).
+    Orthographic { xmag: f32, ymag: f32 },
+    /// Perspective with vertical field of view `yfov` (radians) and an aspect ratio
+    /// (width / height); `None` uses the image's.
+    Perspective { yfov: f32, aspect: Option<f32> },
+}
+
+/// A camera: placement, projection and depth range.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// World → camera transform (the inverse of the camera node's world matrix).
+    pub view: Mat4,
+    pub projection: Projection,
+    /// Distance of the near plane, `> 0`.
+    pub znear: f32,
+    /// Distance of the far plane; `None` is an infinite projection.
+    pub zfar: Option<f32>,
+}
+
+impl Camera {
+    /// The orthographic camera of DESIGN §1 for a `width × height` image: looking down `-Z`
+    /// from `z = +1000`, world `(X, Y)` at pixel `(X + W/2, H/2 - Y)`, depth range 0…2000.
+    pub fn pixel_orthographic(width: u32, height: u32) -> Self {
+        Self {
+            view: Mat4::from_translation(Vec3::new(0.0, 0.0, -1000.0)),
+            projection: Projection::Orthographic {
+                xmag: width as f32 / 2.0,
+                ymag: height as f32 / 2.0,
+            },
+            znear: 0.0,
+            zfar: Some(2000.0),
+        }
+    }
+
+    /// A perspective camera at `eye` looking at `target` with `+Y` up.
+    pub fn look_at(eye: Vec3, target: Vec3, yfov: f32, znear: f32, zfar: Option<f32>) -> Self {
+        Self {
+            view: glam::camera::rh::view::look_at_mat4(eye, target, Vec3::Y),
+            projection: Projection::Perspective { yfov, aspect: None },
+            znear,
+            zfar,
+        }
+    }
+}
+
+/// A directional light plus ambient (DESIGN: Gouraud shading at vertices).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lighting {
+    /// Unit vector pointing from the surface towards the light (world space).
+    pub to_light: Vec3,
+    /// Linear RGB light colour times intensity.
+    pub color: Rgb,
+    /// Linear RGB ambient term.
+    pub ambient: Rgb,
+}
+
+impl Default for Lighting {
+    /// A white light from the upper left front and a little ambient.
+    fn default() -> Self {
+        Self {
+            to_light: Vec3::new(-0.4, 0.6, 0.7).normalize(),
+            color: Vec3::splat(0.85),
+            ambient: Vec3::splat(0.15),
+        }
+    }
+}
+
+impl Lighting {
+    /// Gouraud shading of one vertex: `base · (ambient + color · max(0, n·l))`.
+    pub fn shade(&self, base: Rgb, normal: Vec3) -> Rgb {
+        base * (self.ambient + self.color * normal.dot(self.to_light).max(0.0))
+    }
+}

@@ -1,0 +1,1 @@
+//! Built-in scenes (DESIGN §8).
