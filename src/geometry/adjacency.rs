@@ -1,0 +1,212 @@
+//! Crow's adjacent-polygon list (DESIGN §6): for every edge of every screen polygon, the
+//! polygon across it, if any.
+//!
+//! Vertices are matched after welding exact duplicates: two screen vertices are the same
+//! vertex when their source keys are equal or when their position, depth and colour are
+//! bitwise equal (so triangle soups, and meshes split only for attributes the renderer
+//! ignores, still find their neighbours). Vertices that a mesh split for a normal or a
+//! colour shade to different colours and stay apart, so creases and colour boundaries have
+//! no neighbour — exactly the property the paper uses to find them.
+
+use std::collections::HashMap;
+
+use super::{PolygonId, ScreenScene, ScreenVertex};
+
+/// No polygon across this edge.
+pub const NO_NEIGHBOUR: PolygonId = PolygonId::MAX;
+
+/// Neighbours per polygon edge: edge `e` of polygon `p` runs from vertex `e` to `e + 1`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Adjacency {
+    /// `neighbours[offsets[p] + e]` is the polygon across edge `e` of polygon `p`, or
+    /// [`NO_NEIGHBOUR`].
+    neighbours: Vec<PolygonId>,
+    offsets: Vec<u32>,
+    /// Number of weld classes (distinct vertices after welding).
+    pub welded_vertices: usize,
+}
+
+/// Welds exact duplicates: returns a class id per vertex, polygon by polygon in order.
+fn weld(scene: &ScreenScene) -> (Vec<u32>, usize) {
+    fn bits(v: &ScreenVertex) -> [u64; 5] {
+        [
+            v.pos.x.to_bits(),
+            v.pos.y.to_bits(),
+            v.z.to_bits(),
+            (u64::from(v.color.x.to_bits()) << 32) | u64::from(v.color.y.to_bits()),
+            u64::from(v.color.z.to_bits()),
+        ]
+    }
+    let total: usize = scene.polygons.iter().map(|p| p.vertices.len()).sum();
+    let mut by_key: HashMap<u32, u32> = HashMap::with_capacity(total);
+    let mut by_value: HashMap<[u64; 5], u32> = HashMap::with_capacity(total);
+    // Union of the two relations, resolved with a small union-find.
+    let mut parent: Vec<u32> = Vec::with_capacity(total);
+    fn find(parent: &mut [u32], mut x: u32) -> u32 {
+        while parent[x as usize] != x {
+            let up = parent[parent[x as usize] as usize];
+            parent[x as usize] = up;
+            x = up;
+        }
+        x
+    }
+    let mut ids = Vec::with_capacity(total);
+    for v in scene.polygons.iter().flat_map(|p| &p.vertices) {
+        let me = parent.len() as u32;
+        parent.push(me);
+        for other in [by_key.get(&v.key).copied(), by_value.get(&bits(v)).copied()]
+            .into_iter()
+            .flatten()
+        {
+            let (a, b) = (find(&mut parent, me), find(&mut parent, other));
+            if a != b {
+                parent[a.max(b) as usize] = a.min(b);
+            }
+        }
+        by_key.entry(v.key).or_insert(me);
+        by_value.entry(bits(v)).or_insert(me);
+        ids.push(me);
+    }
+    // Compact the roots to 0..n in first-seen order.
+    let mut compact: HashMap<u32, u32> = HashMap::new();
+    let classes = ids
+        .iter()
+        .map(|&i| {
+            let root = find(&mut parent, i);
+            let next = compact.len() as u32;
+            *compact.entry(root).or_insert(next)
+        })
+        .collect();
+    (classes, compact.len())
+}
+
+impl Adjacency {
+    /// Builds the list. An edge has a neighbour when exactly one other edge joins the same two
+    /// welded vertices in the opposite direction (a consistently oriented manifold edge);
+    /// edges shared by three or more polygons, or by two polygons running the same direction,
+    /// are left without one.
+    pub fn build(scene: &ScreenScene) -> Self {
+        let (class, welded_vertices) = weld(scene);
+        let mut offsets = Vec::with_capacity(scene.polygons.len() + 1);
+        offsets.push(0u32);
+        for p in &scene.polygons {
+            offsets.push(offsets.last().unwrap() + p.vertices.len() as u32);
+        }
+        // Directed edge (from, to) → the edges that run along it.
+        let mut edges: HashMap<(u32, u32), EdgeUse> = HashMap::with_capacity(class.len());
+        for (p, poly) in scene.polygons.iter().enumerate() {
+            let base = offsets[p] as usize;
+            let n = poly.vertices.len();
+            for e in 0..n {
+                let a = class[base + e];
+                let b = class[base + (e + 1) % n];
+                if a == b {
+                    continue;
+                }
+                let slot = base + e;
+                edges
+                    .entry((a.min(b), a.max(b)))
+                    .and_modify(|u| u.add(slot, a < b))
+                    .or_insert_with(|| EdgeUse::new(slot, a < b));
+            }
+        }
+        let mut neighbours = vec![NO_NEIGHBOUR; class.len()];
+        let polygon_of = |slot: usize| offsets.partition_point(|&o| o as usize <= slot) - 1;
+        for u in edges.values() {
+            if let EdgeUse::Pair(s0, s1) = *u {
+                neighbours[s0] = polygon_of(s1) as PolygonId;
+                neighbours[s1] = polygon_of(s0) as PolygonId;
+            }
+        }
+        Self {
+            neighbours,
+            offsets,
+            welded_vertices,
+        }
+    }
+
+    /// The polygon across edge `edge` of polygon `poly`, if any.
+    pub fn neighbour(&self, poly: PolygonId, edge: usize) -> Option<PolygonId> {
+        let n = self.neighbours[self.offsets[poly as usize] as usize + edge];
+        (n != NO_NEIGHBOUR).then_some(n)
+    }
+
+    /// All neighbours of polygon `poly`, edge by edge.
+    pub fn neighbours(&self, poly: PolygonId) -> &[PolygonId] {
+        let p = poly as usize;
+        &self.neighbours[self.offsets[p] as usize..self.offsets[p + 1] as usize]
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        (self.neighbours.len() + self.offsets.len()) * 4
+    }
+}
+
+/// How many polygon edges run along one welded vertex pair.
+#[derive(Clone, Copy, Debug)]
+enum EdgeUse {
+    /// One edge so far: its slot and direction.
+    One(usize, bool),
+    /// Two edges in opposite directions: a manifold edge.
+    Pair(usize, usize),
+    /// Anything else: no neighbour.
+    Many,
+}
+
+impl EdgeUse {
+    fn new(slot: usize, forward: bool) -> Self {
+        EdgeUse::One(slot, forward)
+    }
+
+    fn add(&mut self, slot: usize, forward: bool) {
+        *self = match *self {
+            EdgeUse::One(s, f) if f != forward => EdgeUse::Pair(s, slot),
+            _ => EdgeUse::Many,
+        };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::{DVec2, Vec3};
+
+    fn quad_as_two_triangles(scene: &mut ScreenScene, color_b: Vec3) {
+        let p = [
+            DVec2::new(1.0, 1.0),
+            DVec2::new(9.0, 1.5),
+            DVec2::new(8.5, 9.0),
+            DVec2::new(1.5, 8.0),
+        ];
+        scene.push_flat(&[p[0], p[1], p[2]], 0.5, Vec3::ONE);
+        scene.push_flat(&[p[0], p[2], p[3]], 0.5, color_b);
+    }
+
+    #[test]
+    fn triangles_sharing_an_edge_are_neighbours() {
+        let mut s = ScreenScene::new(10, 10, Vec3::ZERO);
+        quad_as_two_triangles(&mut s, Vec3::ONE);
+        let adj = Adjacency::build(&s);
+        // Edge 2 of the first triangle (p2 → p0) meets edge 0 of the second (p0 → p2).
+        assert_eq!(adj.neighbour(0, 2), Some(1));
+        assert_eq!(adj.neighbour(1, 0), Some(0));
+        assert_eq!(
+            adj.neighbours(0)
+                .iter()
+                .filter(|&&n| n != NO_NEIGHBOUR)
+                .count(),
+            1
+        );
+        assert_eq!(adj.welded_vertices, 4);
+    }
+
+    #[test]
+    fn a_colour_boundary_has_no_neighbour() {
+        let mut s = ScreenScene::new(10, 10, Vec3::ZERO);
+        quad_as_two_triangles(&mut s, Vec3::new(1.0, 0.0, 0.0));
+        let adj = Adjacency::build(&s);
+        assert_eq!(adj.neighbour(0, 2), None);
+        assert_eq!(adj.neighbour(1, 0), None);
+    }
+}
