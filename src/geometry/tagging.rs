@@ -162,8 +162,8 @@ impl Tags {
 
     /// Bytes held by the bitmaps.
     pub fn bytes(&self) -> usize {
-        self.pixels.as_raw_slice().len() * std::mem::size_of::<usize>()
-            + self.edge_tags.as_raw_slice().len() * std::mem::size_of::<usize>()
+        std::mem::size_of_val(self.pixels.as_raw_slice())
+            + std::mem::size_of_val(self.edge_tags.as_raw_slice())
             + self.offsets.len() * 4
     }
 }
