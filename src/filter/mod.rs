@@ -61,6 +61,14 @@ impl Piece {
         };
         anti(u) - anti(self.lo)
     }
+    /// `∫_lo^u x·h` of the piece.
+    fn moment_to(&self, u: f64) -> f64 {
+        let anti = |x: f64| {
+            let c = &self.coeffs;
+            (((c[3] / 5.0 * x + c[2] / 4.0) * x + c[1] / 3.0) * x + c[0] / 2.0) * x * x
+        };
+        anti(u) - anti(self.lo)
+    }
 }
 
 const fn piece(lo: f64, hi: f64, coeffs: [f64; 4]) -> Piece {
@@ -204,6 +212,27 @@ impl Filter {
         if t >= 0.0 { 0.5 + half } else { 0.5 - half }
     }
 
+    /// The first moment `M(t) = ∫_{-r}^{t} u·h(u) du`: `M(±r) = 0` for these symmetric
+    /// kernels. With `S` it integrates a linear intensity exactly along a span:
+    /// `∫ (c₀ + c₁u) h(u) du = c₀ ΔS + c₁ ΔM`.
+    pub fn first_moment(self, t: f64) -> f64 {
+        let r = self.radius();
+        if t <= -r || t >= r {
+            return 0.0;
+        }
+        let u = t.abs();
+        // ∫_{-r}^{-u} x h = -∫_u^r x h = ∫_0^u x h - ∫_0^r x h, the same for t and -t.
+        let from_zero = |u: f64| match self.pieces() {
+            Some(pieces) => pieces
+                .iter()
+                .take_while(|p| u > p.lo)
+                .map(|p| p.moment_to(u.min(p.hi)))
+                .sum::<f64>(),
+            None => gaussian::moment_from_zero(u),
+        };
+        from_zero(u) - from_zero(r)
+    }
+
     /// The weight of the 1-D interval `[t0, t1]` (relative to the pixel centre):
     /// `S(t1) - S(t0)`.
     pub fn interval_weight(self, t0: f64, t1: f64) -> f64 {
@@ -264,6 +293,13 @@ mod gaussian {
         raw_integral(u) / normalizer()
     }
 
+    /// `∫_0^u x·h(x) dx`.
+    pub(super) fn moment_from_zero(u: f64) -> f64 {
+        let s2 = SIGMA * SIGMA;
+        let raw = s2 * (1.0 - (-u * u / (2.0 * s2)).exp()) - edge_value() * u * u / 2.0;
+        raw / normalizer()
+    }
+
     /// `erf(x)` by its Maclaurin series; the arguments here stay below 2.2, where 60 terms
     /// reach full `f64` precision.
     pub(super) fn erf(x: f64) -> f64 {
@@ -290,6 +326,36 @@ mod tests {
     fn erf_matches_known_values() {
         assert!((gaussian::erf(0.5) - 0.520_499_877_813_046_5).abs() < 1e-14);
         assert!((gaussian::erf(2.0) - 0.995_322_265_018_952_7).abs() < 1e-14);
+    }
+
+    #[test]
+    fn first_moment_matches_numeric_integration() {
+        for f in Filter::ALL {
+            let r = f.radius();
+            let steps = 20_000;
+            let dt = 2.0 * r / steps as f64;
+            let mut acc = 0.0;
+            for k in 0..steps {
+                let t0 = -r + k as f64 * dt;
+                // Three-point Gauss–Legendre on each step (interior nodes only, so the box's
+                // jumps at ±r fall on step ends).
+                let g = (0.6f64).sqrt() / 2.0;
+                let nodes = [(0.5 - g, 5.0), (0.5, 8.0), (0.5 + g, 5.0)];
+                acc += nodes
+                    .iter()
+                    .map(|&(x, w)| {
+                        let t = t0 + x * dt;
+                        w / 18.0 * dt * t * f.eval(t)
+                    })
+                    .sum::<f64>();
+                let t = t0 + dt;
+                assert!(
+                    (f.first_moment(t) - acc).abs() < 1e-9,
+                    "{f} at {t}: {} vs {acc}",
+                    f.first_moment(t)
+                );
+            }
+        }
     }
 
     #[test]

@@ -4,6 +4,7 @@
 
 pub mod edges;
 pub mod point;
+pub mod scanline;
 pub mod supersample;
 
 use std::time::Duration;
@@ -112,6 +113,9 @@ pub enum Method {
     Point,
     /// The conventional tiler at sub-sample positions, then a discrete down-filter.
     Supersample(supersample::SupersampleOptions),
+    /// The single-pass scanning algorithm: exact visible segments on sub-scanlines, each
+    /// splatted with equation (5).
+    Scanline(scanline::ScanlineOptions),
 }
 
 impl Method {
@@ -119,6 +123,7 @@ impl Method {
         match self {
             Method::Point => &point::PointSampler,
             Method::Supersample(o) => o,
+            Method::Scanline(o) => o,
         }
     }
 

@@ -1,0 +1,425 @@
+//! The single-pass scanning algorithm (DESIGN §7, "scanline"): the one hidden-surface class
+//! that, as Crow says, "make[s] all necessary information simultaneously available", so it
+//! gives a correct intensity at every sample — here it is the benchmark the records method is
+//! measured against.
+//!
+//! The image is swept by `n` sub-scanlines per pixel row (and `r` beyond every border, where
+//! the filter footprints of edge pixels reach). On each sub-scanline:
+//! 1. an active polygon list, each with Crow's left and right edge blocks advanced as the line
+//!    passes vertices, gives every polygon's span `[xl, xr]` with its depth and colour along the
+//!    line (planes restricted to the line: linear in `x`);
+//! 2. the exact 1-D visible segments are the lower envelope of those spans, split where two
+//!    polygons' depths cross (so interpenetration and cyclic overlap are handled);
+//! 3. each visible segment is a rectangle `[x0, x1] × [y − ½/n, y + ½/n]`, splatted with
+//!    equation (5) into every pixel whose footprint it reaches. Its intensity is linear in `x`
+//!    (Gouraud), so the splat uses the partial sum `S` and the first moment `M` of the kernel,
+//!    `∫ (c₀ + c₁ u) h(u) du = c₀ ΔS + c₁ ΔM`, exact along the line.
+//!
+//! What is left unfiltered is the rectangle rule in `y`: the error falls as the sub-scanlines
+//! grow (about as `n⁻²` where edges are smooth, slower near vertices and nearly horizontal
+//! edges); `tests/methods.rs` prints the measured sequence.
+
+use glam::DVec2;
+
+use super::{RenderStats, Rendered, Renderer};
+use crate::filter::Filter;
+use crate::geometry::{PolygonId, ScreenPolygon, ScreenScene};
+use crate::imaging::LinearImage;
+
+/// Options of the scanline method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ScanlineOptions {
+    /// Sub-scanlines per pixel row. Default 16.
+    pub subscanlines: u32,
+}
+
+impl ScanlineOptions {
+    /// The documented defaults.
+    pub const DEFAULT: ScanlineOptions = ScanlineOptions { subscanlines: 16 };
+}
+
+impl Default for ScanlineOptions {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// A polygon's span on one sub-scanline: depth and colour are linear in `x`.
+#[derive(Clone, Copy, Debug)]
+struct LineSpan {
+    x0: f64,
+    x1: f64,
+    /// Depth `z(x) = z0 + dz·x`.
+    z0: f64,
+    dz: f64,
+    poly: usize,
+    id: PolygonId,
+}
+
+impl LineSpan {
+    #[inline]
+    fn z(&self, x: f64) -> f64 {
+        self.z0 + self.dz * x
+    }
+}
+
+/// A visible piece of a sub-scanline owned by one polygon.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Segment {
+    x0: f64,
+    x1: f64,
+    poly: usize,
+}
+
+/// Crow's edge blocks for one polygon: the left and right chains from the top vertex down.
+#[derive(Clone, Debug)]
+struct ActivePolygon {
+    poly: usize,
+    /// Vertex indices of the current left and right edges (from, to).
+    left: (usize, usize),
+    right: (usize, usize),
+    y_bottom: f64,
+}
+
+impl ActivePolygon {
+    fn new(p: &ScreenPolygon, poly: usize) -> Self {
+        let n = p.vertices.len();
+        let (top, _) = p
+            .vertices
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.pos.y.total_cmp(&b.1.pos.y).then(a.0.cmp(&b.0)))
+            .expect("polygons have vertices");
+        let y_bottom = p.vertices.iter().map(|v| v.pos.y).fold(f64::MIN, f64::max);
+        // Screen-clockwise order: the vertex before the top starts the left chain.
+        Self {
+            poly,
+            left: (top, (top + n - 1) % n),
+            right: (top, (top + 1) % n),
+            y_bottom,
+        }
+    }
+
+    /// Advances both edge blocks so that they span `y`, and returns the span's ends.
+    fn span_at(&mut self, p: &ScreenPolygon, y: f64) -> (f64, f64) {
+        let n = p.vertices.len();
+        let pos = |i: usize| p.vertices[i].pos;
+        while pos(self.left.1).y <= y && pos(self.left.1).y < self.y_bottom {
+            self.left = (self.left.1, (self.left.1 + n - 1) % n);
+        }
+        while pos(self.right.1).y <= y && pos(self.right.1).y < self.y_bottom {
+            self.right = (self.right.1, (self.right.1 + 1) % n);
+        }
+        let x_on = |(a, b): (usize, usize)| edge_x(pos(a), pos(b), y);
+        let (xl, xr) = (x_on(self.left), x_on(self.right));
+        (xl.min(xr), xl.max(xr))
+    }
+}
+
+/// `x` of the segment `a–b` at height `y` (clamped to the segment).
+#[inline]
+fn edge_x(a: DVec2, b: DVec2, y: f64) -> f64 {
+    let dy = b.y - a.y;
+    if dy == 0.0 {
+        return a.x.min(b.x);
+    }
+    let t = ((y - a.y) / dy).clamp(0.0, 1.0);
+    a.x + (b.x - a.x) * t
+}
+
+/// Appends the lower envelope of `spans` (nearest depth wins; equal depth: the one nearer to
+/// the right, then the lower polygon id) to `out`, merging touching pieces of one polygon.
+fn visible_segments(spans: &[LineSpan], events: &mut Vec<f64>, out: &mut Vec<Segment>) {
+    events.clear();
+    for s in spans {
+        events.push(s.x0);
+        events.push(s.x1);
+    }
+    events.sort_by(f64::total_cmp);
+    events.dedup();
+    let nearer = |a: &LineSpan, b: &LineSpan, x: f64| {
+        (a.z(x), a.dz, a.id)
+            .partial_cmp(&(b.z(x), b.dz, b.id))
+            .is_some_and(|o| o.is_lt())
+    };
+    for w in events.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if b <= a {
+            continue;
+        }
+        let mid = 0.5 * (a + b);
+        let mut active = spans.iter().filter(|s| s.x0 <= mid && s.x1 >= mid);
+        let Some(first) = active.next() else {
+            continue;
+        };
+        let mut cur = *active.fold(first, |best, s| if nearer(s, best, a) { s } else { best });
+        let mut x = a;
+        loop {
+            // The earliest point in (x, b) where another span dips below the current one.
+            let mut next: Option<(f64, LineSpan)> = None;
+            for s in spans.iter().filter(|s| s.x0 <= mid && s.x1 >= mid) {
+                if s.dz < cur.dz {
+                    let xc = (s.z0 - cur.z0) / (cur.dz - s.dz);
+                    if xc > x && xc < b && next.is_none_or(|(bx, bs)| (xc, s.id) < (bx, bs.id)) {
+                        next = Some((xc, *s));
+                    }
+                }
+            }
+            let end = next.map_or(b, |(xc, _)| xc);
+            push_segment(out, x, end, cur.poly);
+            match next {
+                Some((xc, s)) => {
+                    x = xc;
+                    cur = s;
+                }
+                None => break,
+            }
+        }
+    }
+}
+
+fn push_segment(out: &mut Vec<Segment>, x0: f64, x1: f64, poly: usize) {
+    if let Some(last) = out.last_mut()
+        && last.poly == poly
+        && last.x1 == x0
+    {
+        last.x1 = x1;
+        return;
+    }
+    out.push(Segment { x0, x1, poly });
+}
+
+/// Per-pixel accumulators: Σ weight·colour and Σ weight, in `f64`.
+struct Accumulator {
+    width: usize,
+    color: Vec<[f64; 3]>,
+    weight: Vec<f64>,
+}
+
+impl Renderer for ScanlineOptions {
+    fn label(&self) -> String {
+        format!("scanline n={}", self.subscanlines)
+    }
+
+    fn render(&self, scene: &ScreenScene, filter: Filter) -> Rendered {
+        let mut stats = RenderStats::named(self.label());
+        let (w, h) = (scene.width as usize, scene.height as usize);
+        let mut acc = Accumulator {
+            width: w,
+            color: vec![[0.0; 3]; w * h],
+            weight: vec![0.0; w * h],
+        };
+        let (segments, lines) = stats.time("draw", || self.sweep(scene, filter, &mut acc));
+        stats.segments = segments;
+        stats.samples = lines;
+        let image = stats.time("resolve", || {
+            let mut image = LinearImage::filled(scene.width, scene.height, scene.background);
+            for (k, px) in image.pixels.iter_mut().enumerate() {
+                let c = acc.color[k];
+                let rest = 1.0 - acc.weight[k];
+                let bg = scene.background;
+                *px = glam::Vec3::new(
+                    (c[0] + f64::from(bg.x) * rest) as f32,
+                    (c[1] + f64::from(bg.y) * rest) as f32,
+                    (c[2] + f64::from(bg.z) * rest) as f32,
+                );
+            }
+            image
+        });
+        stats.set_bytes(
+            std::mem::size_of_val(acc.color.as_slice())
+                + std::mem::size_of_val(acc.weight.as_slice())
+                + image.bytes(),
+            w * h,
+        );
+        Rendered { image, stats }
+    }
+}
+
+impl ScanlineOptions {
+    /// Sweeps all sub-scanlines into `acc`; returns (visible segments, sub-scanlines).
+    fn sweep(&self, scene: &ScreenScene, filter: Filter, acc: &mut Accumulator) -> (u64, u64) {
+        let mut segment_count = 0u64;
+        let n = self.subscanlines.max(1) as f64;
+        let r = filter.radius();
+        let (w, h) = (scene.width as f64, scene.height as f64);
+        let polys = &scene.polygons;
+        // Polygons by top y, activated as the sweep reaches them.
+        let mut order: Vec<usize> = (0..polys.len()).collect();
+        let top = |p: &ScreenPolygon| p.vertices.iter().map(|v| v.pos.y).fold(f64::MAX, f64::min);
+        let tops: Vec<f64> = polys.iter().map(top).collect();
+        order.sort_by(|&a, &b| tops[a].total_cmp(&tops[b]).then(a.cmp(&b)));
+        let mut next_poly = 0;
+        let mut active: Vec<ActivePolygon> = Vec::new();
+        let mut spans: Vec<LineSpan> = Vec::new();
+        let mut events = Vec::new();
+        let mut segments = Vec::new();
+        let mut row_weights: Vec<(usize, f64)> = Vec::new();
+        let first = ((-r) * n).floor() as i64;
+        let last = ((h + r) * n).ceil() as i64;
+        for s in first..last {
+            let y = (s as f64 + 0.5) / n;
+            let (y_lo, y_hi) = (s as f64 / n, (s + 1) as f64 / n);
+            // Rows whose footprint the band reaches, with eq. (5)'s y factor.
+            row_weights.clear();
+            let j0 = ((y_lo - r - 0.5).floor() as i64).max(0);
+            let j1 = ((y_hi + r - 0.5).ceil() as i64).min(scene.height as i64 - 1);
+            for j in j0..=j1 {
+                let cy = j as f64 + 0.5;
+                let wy = filter.interval_weight(y_lo - cy, y_hi - cy);
+                if wy != 0.0 {
+                    row_weights.push((j as usize, wy));
+                }
+            }
+            if row_weights.is_empty() {
+                continue;
+            }
+            while next_poly < order.len() && tops[order[next_poly]] <= y {
+                let k = order[next_poly];
+                active.push(ActivePolygon::new(&polys[k], k));
+                next_poly += 1;
+            }
+            active.retain(|a| a.y_bottom > y);
+            spans.clear();
+            for a in &mut active {
+                let p = &polys[a.poly];
+                let (x0, x1) = a.span_at(p, y);
+                if x1 > x0 && x1 > -r && x0 < w + r {
+                    spans.push(LineSpan {
+                        x0: x0.max(-r - 1.0),
+                        x1: x1.min(w + r + 1.0),
+                        z0: p.depth.b * y + p.depth.c,
+                        dz: p.depth.a,
+                        poly: a.poly,
+                        id: p.id,
+                    });
+                }
+            }
+            segments.clear();
+            visible_segments(&spans, &mut events, &mut segments);
+            segment_count += segments.len() as u64;
+            for seg in &segments {
+                splat(
+                    acc,
+                    filter,
+                    &polys[seg.poly],
+                    seg,
+                    y,
+                    &row_weights,
+                    scene.width,
+                );
+            }
+        }
+        (segment_count, (last - first) as u64)
+    }
+}
+
+/// Equation (5) for one visible segment: every pixel whose footprint it reaches gets
+/// `wy · (c(cx) ΔS + c₁ ΔM)` of colour and `wy · ΔS` of weight.
+fn splat(
+    acc: &mut Accumulator,
+    filter: Filter,
+    poly: &ScreenPolygon,
+    seg: &Segment,
+    y: f64,
+    rows: &[(usize, f64)],
+    width: u32,
+) {
+    let r = filter.radius();
+    let i0 = ((seg.x0 - r - 0.5).floor() as i64).max(0);
+    let i1 = ((seg.x1 + r - 0.5).ceil() as i64).min(width as i64 - 1);
+    let c = &poly.color;
+    let slope = [c.r.a, c.g.a, c.b.a];
+    for i in i0..=i1 {
+        let cx = i as f64 + 0.5;
+        let (t0, t1) = (seg.x0 - cx, seg.x1 - cx);
+        let (ws, wm) = if t0 <= -r && t1 >= r {
+            (1.0, 0.0)
+        } else {
+            (
+                filter.interval_weight(t0, t1),
+                filter.first_moment(t1) - filter.first_moment(t0),
+            )
+        };
+        if ws == 0.0 && wm == 0.0 {
+            continue;
+        }
+        let base = [c.r.at(cx, y), c.g.at(cx, y), c.b.at(cx, y)];
+        let contrib = [
+            base[0] * ws + slope[0] * wm,
+            base[1] * ws + slope[1] * wm,
+            base[2] * ws + slope[2] * wm,
+        ];
+        for &(j, wy) in rows {
+            let k = j * acc.width + i as usize;
+            for ch in 0..3 {
+                acc.color[k][ch] += wy * contrib[ch];
+            }
+            acc.weight[k] += wy * ws;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    fn span(x0: f64, x1: f64, z0: f64, dz: f64, id: u32) -> LineSpan {
+        LineSpan {
+            x0,
+            x1,
+            z0,
+            dz,
+            poly: id as usize,
+            id,
+        }
+    }
+
+    #[test]
+    fn envelope_splits_where_depths_cross() {
+        // Span 0 rises, span 1 falls: they cross at x = 5.
+        let spans = [span(0.0, 10.0, 0.0, 0.1, 0), span(2.0, 8.0, 1.0, -0.1, 1)];
+        let mut out = Vec::new();
+        visible_segments(&spans, &mut Vec::new(), &mut out);
+        assert_eq!(
+            out,
+            vec![
+                Segment {
+                    x0: 0.0,
+                    x1: 5.0,
+                    poly: 0
+                },
+                Segment {
+                    x0: 5.0,
+                    x1: 8.0,
+                    poly: 1
+                },
+                Segment {
+                    x0: 8.0,
+                    x1: 10.0,
+                    poly: 0
+                },
+            ]
+        );
+    }
+
+    #[test]
+    fn a_flat_square_gets_its_exact_box_coverage() {
+        let mut s = ScreenScene::new(8, 8, Vec3::ZERO);
+        s.push_flat(
+            &crate::geometry::clip::rect(2.25, 2.5, 5.75, 6.0),
+            0.5,
+            Vec3::ONE,
+        );
+        let img = ScanlineOptions { subscanlines: 4 }
+            .render(&s, Filter::Box)
+            .image;
+        // Axis-aligned edges on sub-scanline boundaries: exact.
+        assert!((img.get(2, 3).x - 0.75).abs() < 1e-6);
+        assert!((img.get(3, 2).x - 0.5).abs() < 1e-6);
+        assert!((img.get(2, 2).x - 0.375).abs() < 1e-6);
+        assert!((img.get(4, 4).x - 1.0).abs() < 1e-6);
+        assert_eq!(img.get(0, 0).x, 0.0);
+    }
+}
