@@ -352,8 +352,8 @@ fn splat(
         ];
         for &(j, wy) in rows {
             let k = j * acc.width + i as usize;
-            for ch in 0..3 {
-                acc.color[k][ch] += wy * contrib[ch];
+            for (a, c) in acc.color[k].iter_mut().zip(contrib) {
+                *a += wy * c;
             }
             acc.weight[k] += wy * ws;
         }
