@@ -7,6 +7,11 @@
 //! faces the other way (a silhouette of a double-sided surface), or when its polygon is small
 //! or thin (Crow's rounded cube seen from afar). Untagged edges join two front-facing polygons
 //! of one smooth surface; they are point-sampled with the watertight fill rule.
+//!
+//! One discontinuity is not an edge of any polygon: the line where two interpenetrating
+//! polygons cross. Tagging finds those lines too (pairs of overlapping polygons, binned by
+//! screen tile, whose depth difference changes sign over their overlap) and tags the pixels
+//! along them, so that the records resolve them per sub-sample.
 
 use bitvec::vec::BitVec;
 use glam::DVec2;
@@ -22,6 +27,8 @@ pub struct TagOptions {
     /// A polygon narrower than this many pixels (its least width across any edge direction)
     /// has every edge tagged. Default 1.0.
     pub thin_width: f64,
+    /// Tag the pixels along lines where two polygons' depths cross. Default true.
+    pub intersections: bool,
 }
 
 impl TagOptions {
@@ -29,6 +36,7 @@ impl TagOptions {
     pub const DEFAULT: TagOptions = TagOptions {
         small_area: 1.0,
         thin_width: 1.0,
+        intersections: true,
     };
 }
 
@@ -50,6 +58,8 @@ pub struct Tags {
     pub tagged_edges: usize,
     /// Number of polygons tagged as small or thin.
     pub small_polygons: usize,
+    /// Number of interpenetration lines tagged.
+    pub intersection_lines: usize,
 }
 
 /// The least width of a convex polygon: the minimum over its edges of the largest distance
@@ -117,12 +127,18 @@ impl Tags {
                 }
             }
         }
+        let intersection_lines = if options.intersections {
+            mark_intersections(scene, &mut pixels, radius)
+        } else {
+            0
+        };
         Tags {
             edge_tags,
             offsets,
             pixels,
             tagged_edges,
             small_polygons,
+            intersection_lines,
         }
     }
 
@@ -141,6 +157,7 @@ impl Tags {
             pixels: BitVec::repeat(true, scene.pixel_count()),
             tagged_edges: edges,
             small_polygons: 0,
+            intersection_lines: 0,
         }
     }
 
@@ -200,6 +217,99 @@ pub fn mark_segment(pixels: &mut BitVec, width: u32, height: u32, a: DVec2, b: D
     }
 }
 
+/// Side of the square screen tiles that bin polygons for the intersection search, pixels.
+const TILE: f64 = 16.0;
+
+/// Tags the pixels along every line where two overlapping polygons' depth planes cross inside
+/// their common region; returns the number of such lines.
+fn mark_intersections(scene: &ScreenScene, pixels: &mut BitVec, radius: f64) -> usize {
+    let tiles_x = (scene.width as f64 / TILE).ceil().max(1.0) as usize;
+    let tiles_y = (scene.height as f64 / TILE).ceil().max(1.0) as usize;
+    let bounds: Vec<(DVec2, DVec2)> = scene.polygons.iter().map(|p| p.bounds()).collect();
+    let z_range = |p: &ScreenPolygon| {
+        p.vertices
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v.z), hi.max(v.z))
+            })
+    };
+    let ranges: Vec<(f64, f64)> = scene.polygons.iter().map(z_range).collect();
+    let tile_of = |v: f64, n: usize| ((v / TILE).floor().max(0.0) as usize).min(n - 1);
+    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); tiles_x * tiles_y];
+    for (k, (lo, hi)) in bounds.iter().enumerate() {
+        if hi.x < 0.0 || hi.y < 0.0 || lo.x > scene.width as f64 || lo.y > scene.height as f64 {
+            continue;
+        }
+        for ty in tile_of(lo.y, tiles_y)..=tile_of(hi.y, tiles_y) {
+            for tx in tile_of(lo.x, tiles_x)..=tile_of(hi.x, tiles_x) {
+                bins[ty * tiles_x + tx].push(k as u32);
+            }
+        }
+    }
+    let mut lines = 0;
+    let mut a_pts = Vec::new();
+    let mut b_pts = Vec::new();
+    for (t, bin) in bins.iter().enumerate() {
+        let (tx, ty) = (t % tiles_x, t / tiles_x);
+        for (n, &i) in bin.iter().enumerate() {
+            for &j in &bin[n + 1..] {
+                let (i, j) = (i as usize, j as usize);
+                let (lo_i, hi_i) = bounds[i];
+                let (lo_j, hi_j) = bounds[j];
+                let lo = lo_i.max(lo_j);
+                let hi = hi_i.min(hi_j);
+                // Overlapping boxes and depth ranges; count the pair in the first tile only.
+                if lo.x >= hi.x || lo.y >= hi.y {
+                    continue;
+                }
+                if ranges[i].1 < ranges[j].0 || ranges[j].1 < ranges[i].0 {
+                    continue;
+                }
+                if tile_of(lo.x, tiles_x) != tx || tile_of(lo.y, tiles_y) != ty {
+                    continue;
+                }
+                let (pi, pj) = (&scene.polygons[i], &scene.polygons[j]);
+                a_pts.clear();
+                a_pts.extend(pi.points());
+                b_pts.clear();
+                b_pts.extend(pj.points());
+                let common = super::clip::intersect(&a_pts, &b_pts);
+                if super::clip::signed_area(&common) <= 1e-12 {
+                    continue;
+                }
+                let diff = super::Plane {
+                    a: pi.depth.a - pj.depth.a,
+                    b: pi.depth.b - pj.depth.b,
+                    c: pi.depth.c - pj.depth.c,
+                };
+                let (mut neg, mut pos) = (false, false);
+                for p in &common {
+                    let d = diff.at(p.x, p.y);
+                    neg |= d < 0.0;
+                    pos |= d > 0.0;
+                }
+                if !(neg && pos) {
+                    continue;
+                }
+                // The crossing line diff = 0, clipped to the common region.
+                let line = super::clip::HalfPlane {
+                    normal: DVec2::new(diff.a, diff.b),
+                    offset: -diff.c,
+                };
+                let on_line: Vec<DVec2> = super::clip::clip_to_half_plane(&common, line)
+                    .into_iter()
+                    .filter(|p| diff.at(p.x, p.y).abs() <= 1e-9 * (1.0 + diff.c.abs()))
+                    .collect();
+                if let (Some(&a), Some(&b)) = (on_line.first(), on_line.last()) {
+                    mark_segment(pixels, scene.width, scene.height, a, b, radius);
+                    lines += 1;
+                }
+            }
+        }
+    }
+    lines
+}
+
 /// The parameter range `[t0, t1]` of `a + t(b − a)`, `t ∈ [0, 1]`, with `y0 ≤ y ≤ y1`.
 fn segment_y_range(a: DVec2, b: DVec2, y0: f64, y1: f64) -> (f64, f64) {
     let dy = b.y - a.y;
@@ -252,6 +362,40 @@ mod tests {
         let tags = Tags::build(&s, &adj, 0.5, &TagOptions::DEFAULT);
         assert_eq!(tags.small_polygons, 1);
         assert_eq!(tags.tagged_pixels(), 1);
+    }
+
+    #[test]
+    fn interpenetration_lines_are_tagged() {
+        let mut s = ScreenScene::new(32, 32, Vec3::ZERO);
+        s.push_flat(
+            &crate::geometry::clip::rect(2.0, 2.0, 30.0, 30.0),
+            0.5,
+            Vec3::ONE,
+        );
+        // A second square tilted in depth: z = 0.5 at x = 16.3, so the planes cross there.
+        let id = s
+            .push_flat(
+                &crate::geometry::clip::rect(4.0, 4.0, 28.0, 28.0),
+                0.5,
+                Vec3::X,
+            )
+            .unwrap();
+        let p = &mut s.polygons[id as usize];
+        p.depth = crate::geometry::Plane {
+            a: 0.01,
+            b: 0.0,
+            c: 0.5 - 0.163,
+        };
+        let adj = Adjacency::build(&s);
+        let tags = Tags::build(&s, &adj, 0.5, &TagOptions::DEFAULT);
+        assert_eq!(tags.intersection_lines, 1);
+        assert!(tags.pixels[16 * 32 + 16]);
+        assert!(!tags.pixels[16 * 32 + 10]);
+        let off = TagOptions {
+            intersections: false,
+            ..TagOptions::DEFAULT
+        };
+        assert!(!Tags::build(&s, &adj, 0.5, &off).pixels[16 * 32 + 16]);
     }
 
     #[test]
