@@ -189,14 +189,27 @@ impl Tags {
 /// `a–b` (conservatively: the footprint test uses closed intervals, so an edge exactly on the
 /// footprint boundary tags the pixel).
 pub fn mark_segment(pixels: &mut BitVec, width: u32, height: u32, a: DVec2, b: DVec2, r: f64) {
+    let raw = pixels.as_raw_mut_slice();
+    let bits = usize::BITS as usize;
+    segment_footprint_pixels(width, height, a, b, r, |idx| {
+        raw[idx / bits] |= 1usize << (idx % bits);
+    });
+}
+
+/// Calls `f` with the row-major index of every pixel of a `width × height` image whose
+/// footprint of radius `r` meets the segment `a–b` (closed intervals), row by row.
+pub fn segment_footprint_pixels(
+    width: u32,
+    height: u32,
+    a: DVec2,
+    b: DVec2,
+    r: f64,
+    mut f: impl FnMut(usize),
+) {
     let (w, h) = (width as i64, height as i64);
     // Pixel j's footprint spans y in [j + 0.5 - r, j + 0.5 + r].
-    let y_lo = a.y.min(b.y);
-    let y_hi = a.y.max(b.y);
-    let j0 = ((y_lo - r - 0.5).ceil() as i64).max(0);
-    let j1 = ((y_hi + r - 0.5).floor() as i64).min(h - 1);
-    let raw = pixels.as_raw_mut_slice();
-    let bits = usize::BITS as i64;
+    let j0 = ((a.y.min(b.y) - r - 0.5).ceil() as i64).max(0);
+    let j1 = ((a.y.max(b.y) + r - 0.5).floor() as i64).min(h - 1);
     for j in j0..=j1 {
         let cy = j as f64 + 0.5;
         // The part of the segment inside the footprint's y-range.
@@ -206,13 +219,10 @@ pub fn mark_segment(pixels: &mut BitVec, width: u32, height: u32, a: DVec2, b: D
         }
         let xa = a.x + (b.x - a.x) * t0;
         let xb = a.x + (b.x - a.x) * t1;
-        let x_lo = xa.min(xb);
-        let x_hi = xa.max(xb);
-        let i0 = ((x_lo - r - 0.5).ceil() as i64).max(0);
-        let i1 = ((x_hi + r - 0.5).floor() as i64).min(w - 1);
+        let i0 = ((xa.min(xb) - r - 0.5).ceil() as i64).max(0);
+        let i1 = ((xa.max(xb) + r - 0.5).floor() as i64).min(w - 1);
         for i in i0..=i1 {
-            let idx = j * w + i;
-            raw[(idx / bits) as usize] |= 1usize << (idx % bits);
+            f((j * w + i) as usize);
         }
     }
 }
