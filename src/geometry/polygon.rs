@@ -34,31 +34,45 @@ impl Plane {
     }
 
     /// The least-squares plane through `(x, y, value)` triples: exact when the values are
-    /// affine (always so for three points).
+    /// affine (always so for three points). Solved by modified Gram–Schmidt on the centred
+    /// coordinates, which is backward stable: thin polygons keep their vertex values (the
+    /// normal equations would square the conditioning). Collinear points (the angle between
+    /// the centred x and y columns below `√ε`) get the constant plane through the mean.
     pub fn fit(points: &[(DVec2, f64)]) -> Plane {
         let n = points.len() as f64;
         let mean_p = points.iter().map(|p| p.0).sum::<DVec2>() / n;
         let mean_v = points.iter().map(|p| p.1).sum::<f64>() / n;
-        let (mut sxx, mut sxy, mut syy, mut sxv, mut syv) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        let constant = Plane {
+            a: 0.0,
+            b: 0.0,
+            c: mean_v,
+        };
+        let (mut sxx, mut sxy, mut sxv) = (0.0, 0.0, 0.0);
         for (p, v) in points {
             let d = *p - mean_p;
-            let dv = v - mean_v;
             sxx += d.x * d.x;
             sxy += d.x * d.y;
+            sxv += d.x * (v - mean_v);
+        }
+        if sxx <= 0.0 {
+            return constant;
+        }
+        // y = k·x + w with w ⊥ x; the value's slope along x alone is `ax`.
+        let k = sxy / sxx;
+        let ax = sxv / sxx;
+        let (mut syy, mut sww, mut swr) = (0.0, 0.0, 0.0);
+        for (p, v) in points {
+            let d = *p - mean_p;
+            let w = d.y - k * d.x;
             syy += d.y * d.y;
-            sxv += d.x * dv;
-            syv += d.y * dv;
+            sww += w * w;
+            swr += w * ((v - mean_v) - ax * d.x);
         }
-        let det = sxx * syy - sxy * sxy;
-        if det.abs() <= f64::EPSILON * (sxx * syy).abs() || det == 0.0 {
-            return Plane {
-                a: 0.0,
-                b: 0.0,
-                c: mean_v,
-            };
+        if sww <= f64::EPSILON * syy {
+            return constant;
         }
-        let a = (sxv * syy - syv * sxy) / det;
-        let b = (syv * sxx - sxv * sxy) / det;
+        let b = swr / sww;
+        let a = ax - k * b;
         Plane {
             a,
             b,
@@ -252,7 +266,11 @@ impl ScreenScene {
             source: 0,
             facing: Facing::Front,
             vertices,
-            depth: Plane { a: 0.0, b: 0.0, c: z },
+            depth: Plane {
+                a: 0.0,
+                b: 0.0,
+                c: z,
+            },
             color: ColorPlane::constant(color),
         });
         Some(id)
