@@ -18,7 +18,7 @@
 //! buffer (8 bytes per pixel); one phase, `draw`.
 
 use super::edges::{self, SampleLattice, ShaderInterpolator};
-use super::{Rendered, RenderStats, Renderer};
+use super::{RenderStats, Rendered, Renderer};
 use crate::filter::Filter;
 use crate::geometry::{PolygonId, ScreenScene};
 use crate::imaging::LinearImage;
@@ -123,7 +123,10 @@ mod tests {
             for i in 0..6 {
                 // Centres with 1.2 ≤ x < 4.5 and 1.0 ≤ y < 3.7: columns 1..4, rows 1..4.
                 let inside = (1..4).contains(&i) && (1..4).contains(&j);
-                assert_eq!(out.image.get(i, j), if inside { Vec3::ONE } else { Vec3::ZERO });
+                assert_eq!(
+                    out.image.get(i, j),
+                    if inside { Vec3::ONE } else { Vec3::ZERO }
+                );
             }
         }
         assert_eq!(out.stats.samples, 9);

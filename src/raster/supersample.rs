@@ -28,9 +28,10 @@
 //! mitchell) thus reads its neighbours' sub-samples; the box kernel on a grid equals the
 //! pattern's box weights.
 //!
-//! Measured (tests/raster.rs, 12 random triangles, box down-filter): the mean absolute error of
-//! pixel coverage against the exact area of triangle ∩ pixel on the pixels the edges cross
-//! falls from 0.105 at grid:2 to 0.0053 at grid:16 — about 1/N^1.4.
+//! Measured (tests/raster.rs, 12 random triangles in 16 × 16 pixels, box down-filter, 349
+//! pixels crossed by an edge): the mean absolute error of pixel coverage against the exact area
+//! of triangle ∩ pixel is 0.066, 0.022, 0.0077, 0.0024 at grid:2, 4, 8, 16 (about N^-1.6); the
+//! worst pixel 0.235, 0.099, 0.038, 0.013 (about 1/N, the error of an edge along a sample row).
 //!
 //! Stats: `samples` counts depth tests; `bytes` is the sub-sample colour buffer (12 bytes), the
 //! sub-sample key buffer (8 bytes) per sub-sample, and the output image; phases `draw`, `filter`.
@@ -42,7 +43,7 @@ use glam::DVec3;
 
 use super::edges::{self, SampleLattice, ShaderInterpolator};
 use super::point::DepthKey;
-use super::{Rendered, RenderStats, Renderer};
+use super::{RenderStats, Rendered, Renderer};
 use crate::filter::{DiscreteKernel, Filter};
 use crate::geometry::ScreenScene;
 use crate::imaging::LinearImage;
@@ -137,7 +138,9 @@ impl SamplePattern {
             SamplePattern::Grid(_) => {
                 let n = self.size().unwrap_or(1);
                 let c = |k: u32| (k as f64 + 0.5) / n as f64 - 0.5;
-                (0..n).flat_map(|a| (0..n).map(move |b| (c(b), c(a)))).collect()
+                (0..n)
+                    .flat_map(|a| (0..n).map(move |b| (c(b), c(a))))
+                    .collect()
             }
             SamplePattern::RotatedGrid => RGSS.to_vec(),
             SamplePattern::Jittered(_) => {
@@ -150,10 +153,7 @@ impl SamplePattern {
                         for b in 0..n {
                             let ux = rng.next_unit();
                             let uy = rng.next_unit();
-                            out.push((
-                                (b as f64 + ux) * cell - 0.5,
-                                (a as f64 + uy) * cell - 0.5,
-                            ));
+                            out.push(((b as f64 + ux) * cell - 0.5, (a as f64 + uy) * cell - 0.5));
                         }
                     }
                 }
@@ -188,7 +188,13 @@ impl SamplePattern {
         let t = self.tile();
         let s = self.samples_per_pixel();
         let offsets = self.all_offsets();
-        let count = |start: u32, len: u32| if start < len { (len - start - 1) / t + 1 } else { 0 };
+        let count = |start: u32, len: u32| {
+            if start < len {
+                (len - start - 1) / t + 1
+            } else {
+                0
+            }
+        };
         let mut layers = Vec::with_capacity(offsets.len());
         for tj in 0..t {
             for ti in 0..t {
@@ -389,8 +395,8 @@ impl SupersampleOptions {
                                 let ci = (ti as i32 + di).rem_euclid(t as i32) as u32;
                                 let cj = (tj as i32 + dj).rem_euclid(t as i32) as u32;
                                 for (k, &(ox, oy)) in class_offsets(ci, cj).iter().enumerate() {
-                                    let w = filter.eval(di as f64 + ox)
-                                        * filter.eval(dj as f64 + oy);
+                                    let w =
+                                        filter.eval(di as f64 + ox) * filter.eval(dj as f64 + oy);
                                     if w != 0.0 {
                                         list.push((di, dj, k as u32, w));
                                     }
@@ -512,10 +518,25 @@ mod tests {
 
     #[test]
     fn patterns_parse_and_print() {
-        for s in ["grid:4", "rotated-grid", "jittered:3", "grid3", "binomial5", "grid:64"] {
+        for s in [
+            "grid:4",
+            "rotated-grid",
+            "jittered:3",
+            "grid3",
+            "binomial5",
+            "grid:64",
+        ] {
             assert_eq!(s.parse::<SamplePattern>().unwrap().to_string(), s);
         }
-        for s in ["grid", "grid:0", "grid:65", "jittered:x", "rgss", "grid3:3", ""] {
+        for s in [
+            "grid",
+            "grid:0",
+            "grid:65",
+            "jittered:x",
+            "rgss",
+            "grid3:3",
+            "",
+        ] {
             assert!(s.parse::<SamplePattern>().is_err(), "{s}");
         }
         assert_eq!("kernel".parse::<DownFilter>().unwrap(), DownFilter::Kernel);
