@@ -28,6 +28,36 @@ pub enum TransferCurve {
     Linear,
 }
 
+impl std::str::FromStr for TransferCurve {
+    type Err = String;
+    /// `srgb`, `linear` or `gamma:G` (e.g. `gamma:2.2`).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let curve = match s {
+            "srgb" => TransferCurve::Srgb,
+            "linear" => TransferCurve::Linear,
+            _ => match s.strip_prefix("gamma:").map(str::parse::<f32>) {
+                Some(Ok(g)) => TransferCurve::Gamma(g),
+                _ => return Err(format!("unknown transfer curve `{s}` (expected srgb, linear or gamma:G)")),
+            },
+        };
+        if curve.is_valid() {
+            Ok(curve)
+        } else {
+            Err(format!("transfer curve `{s}`: gamma must be finite and positive"))
+        }
+    }
+}
+
+impl std::fmt::Display for TransferCurve {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TransferCurve::Srgb => f.write_str("srgb"),
+            TransferCurve::Linear => f.write_str("linear"),
+            TransferCurve::Gamma(g) => write!(f, "gamma:{g}"),
+        }
+    }
+}
+
 impl TransferCurve {
     /// Encodes a linear value, clamped to `[0, 1]` first (NaN becomes 0).
     pub fn encode(self, linear: f32) -> f32 {
@@ -337,6 +367,15 @@ pub fn read_image_with(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn curves_parse_and_print() {
+        for s in ["srgb", "linear", "gamma:2.2"] {
+            assert_eq!(s.parse::<TransferCurve>().unwrap().to_string(), s);
+        }
+        assert!("gamma:-1".parse::<TransferCurve>().is_err());
+        assert!("rec709".parse::<TransferCurve>().is_err());
+    }
 
     #[test]
     fn srgb_matches_the_standard_at_known_points() {
