@@ -1,11 +1,267 @@
-//! Exact filtered coverage.
+//! Exact filtered coverage by Green's theorem (DESIGN §5).
+//!
+//! Each edge block contributes `± ∫ S(x(t) - cx) h(y(t) - cy) y'(t) dt` over its parameter
+//! `t ∈ [0, 1]` (parametrizing by `t`, not by `y`, keeps nearly horizontal edges accurate).
+//! The range is split wherever `y - cy` or `x - cx` crosses a knot of `h`
+//! ([`Filter::knots`], which include `±r`). On each piece:
+//!
+//! - `|y - cy| ≥ r` or `x - cx ≤ -r`: nothing (`h = 0` or `S = 0`);
+//! - `x - cx ≥ r`: `S = 1`, the closed form `S(y1 - cy) - S(y0 - cy)`;
+//! - otherwise `S(x(t) - cx) h(y(t) - cy)` is, for a polynomial kernel of degree `d`, a
+//!   polynomial in `t` of degree `deg S + deg h = 2d + 1`, integrated exactly (to rounding) by
+//!   `d + 1`-point Gauss–Legendre: 1 point for the box, 2 for the tents, 4 for Mitchell.
+//!
+//! Edges wholly outside the footprint take the closed forms directly, and vertical edges
+//! (`S` constant) take `S(x - cx) (S(y1 - cy) - S(y0 - cy))`.
+//!
+//! The Gaussian is not polynomial: its pieces are further cut at every multiple of
+//! [`GAUSSIAN_STEP`] in both `x - cx` and `y - cy` and integrated with
+//! [`GAUSSIAN_POINTS`]-point Gauss–Legendre; against a 24-point rule on ⅛-pixel pieces the
+//! edge terms agree to `4e-16` (measured by `gaussian_rule_is_converged`).
+//!
+//! The box also has a plain closed form, the area of `P ∩ pixel` ([`box_coverage`], by
+//! [`clip::intersect`]); [`coverage`] uses the Green path for every kernel because it
+//! allocates nothing, and the tests hold the two against each other.
+
+use std::sync::LazyLock;
 
 use glam::DVec2;
 
+use super::EdgeBlock;
 use crate::filter::Filter;
+use crate::geometry::clip;
+
+/// Extra cut spacing for the Gaussian, pixels.
+pub const GAUSSIAN_STEP: f64 = 1.5;
+/// Gauss–Legendre points per Gaussian piece.
+pub const GAUSSIAN_POINTS: usize = 12;
 
 /// `F(P, c) = ∫∫_P h(x - cx) h(y - cy)` for a convex, positive-area polygon `poly`.
 pub fn coverage(poly: &[DVec2], filter: Filter, center: DVec2) -> f64 {
-    let _ = (poly, filter, center);
-    todo!()
+    let mut acc = 0.0;
+    for e in EdgeBlock::of_polygon(poly) {
+        acc += edge_term(filter, &e, center);
+    }
+    acc
+}
+
+/// Box coverage by its closed form: the area of `poly ∩ [cx - ½, cx + ½] × [cy - ½, cy + ½]`.
+pub fn box_coverage(poly: &[DVec2], center: DVec2) -> f64 {
+    let pixel = clip::rect(
+        center.x - 0.5,
+        center.y - 0.5,
+        center.x + 0.5,
+        center.y + 0.5,
+    );
+    clip::signed_area(&clip::intersect(poly, &pixel))
+}
+
+/// A Gauss–Legendre rule mapped to `[0, 1]`: `(node, weight)` pairs.
+struct Rule(Vec<(f64, f64)>);
+
+impl Rule {
+    /// The `n`-point rule, by Newton's method on the Legendre polynomial.
+    fn gauss_legendre(n: usize) -> Rule {
+        let mut pairs = Vec::with_capacity(n);
+        for i in 0..n {
+            let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+            let mut dp = 1.0;
+            for _ in 0..100 {
+                let (p, d) = legendre(n, x);
+                dp = d;
+                let dx = p / d;
+                x -= dx;
+                if dx.abs() < 1e-16 {
+                    break;
+                }
+            }
+            let (_, d) = legendre(n, x);
+            if d.is_finite() {
+                dp = d;
+            }
+            let w = 2.0 / ((1.0 - x * x) * dp * dp);
+            pairs.push((0.5 * (x + 1.0), 0.5 * w));
+        }
+        Rule(pairs)
+    }
+}
+
+/// `(P_n(x), P_n'(x))`.
+fn legendre(n: usize, x: f64) -> (f64, f64) {
+    let (mut p0, mut p1) = (1.0, x);
+    for k in 2..=n {
+        let k = k as f64;
+        let p2 = ((2.0 * k - 1.0) * x * p1 - (k - 1.0) * p0) / k;
+        p0 = p1;
+        p1 = p2;
+    }
+    if n == 0 {
+        return (1.0, 0.0);
+    }
+    (p1, n as f64 * (x * p1 - p0) / (x * x - 1.0))
+}
+
+/// Per filter (in [`Filter::ALL`] order): the cut points and the rule.
+struct Plan {
+    knots: Vec<f64>,
+    rule: Rule,
+}
+
+static PLANS: LazyLock<Vec<Plan>> = LazyLock::new(|| {
+    Filter::ALL
+        .iter()
+        .map(|&f| match f.polynomial_degree() {
+            Some(d) => Plan {
+                knots: f.knots(),
+                rule: Rule::gauss_legendre(d as usize + 1),
+            },
+            None => {
+                let r = f.radius();
+                let steps = (2.0 * r / GAUSSIAN_STEP).round() as usize;
+                let mut knots: Vec<f64> =
+                    (0..=steps).map(|k| -r + k as f64 * GAUSSIAN_STEP).collect();
+                knots.extend(f.knots());
+                knots.sort_by(f64::total_cmp);
+                knots.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+                Plan {
+                    knots,
+                    rule: Rule::gauss_legendre(GAUSSIAN_POINTS),
+                }
+            }
+        })
+        .collect()
+});
+
+fn plan(filter: Filter) -> &'static Plan {
+    let i = Filter::ALL.iter().position(|&f| f == filter).unwrap_or(0);
+    &PLANS[i]
+}
+
+/// Most cut points on one edge: two ends and two per knot.
+const MAX_CUTS: usize = 2 + 2 * MAX_KNOTS;
+/// Most knots (cut points of `h`) a plan may have; the Gaussian plan has 3.
+const MAX_KNOTS: usize = 32;
+
+/// The signed Green's-theorem term of one edge block at pixel centre `center`.
+pub fn edge_term(filter: Filter, e: &EdgeBlock, center: DVec2) -> f64 {
+    let p = plan(filter);
+    edge_term_with(filter, &p.knots, &p.rule, e, center)
+}
+
+fn edge_term_with(filter: Filter, knots: &[f64], rule: &Rule, e: &EdgeBlock, c: DVec2) -> f64 {
+    let r = filter.radius();
+    let top = e.top - c;
+    let bot = e.bottom - c;
+    if bot.y <= -r || top.y >= r {
+        return 0.0;
+    }
+    let (xmin, xmax) = (top.x.min(bot.x), top.x.max(bot.x));
+    if xmax <= -r {
+        return 0.0;
+    }
+    let s = |t: f64| filter.partial_sum(t);
+    if xmin >= r {
+        return e.sign() * (s(bot.y) - s(top.y));
+    }
+    if top.x == bot.x {
+        return e.sign() * s(top.x) * (s(bot.y) - s(top.y));
+    }
+    let d = bot - top;
+    let t_lo = ((-r - top.y) / d.y).max(0.0);
+    let t_hi = ((r - top.y) / d.y).min(1.0);
+    let mut cuts = [0.0f64; MAX_CUTS];
+    cuts[0] = t_lo;
+    cuts[1] = t_hi;
+    let mut n = 2;
+    for &k in knots {
+        for t in [(k - top.y) / d.y, (k - top.x) / d.x] {
+            if t > t_lo && t < t_hi && n < MAX_CUTS {
+                cuts[n] = t;
+                n += 1;
+            }
+        }
+    }
+    let cuts = &mut cuts[..n];
+    cuts.sort_unstable_by(f64::total_cmp);
+    let mut acc = 0.0;
+    for w in cuts.windows(2) {
+        let (ta, tb) = (w[0], w[1]);
+        if tb <= ta {
+            continue;
+        }
+        let xm = top.x + 0.5 * (ta + tb) * d.x;
+        if xm <= -r {
+            continue;
+        }
+        if xm >= r {
+            acc += s(top.y + tb * d.y) - s(top.y + ta * d.y);
+            continue;
+        }
+        let len = tb - ta;
+        let mut q = 0.0;
+        for &(node, weight) in &rule.0 {
+            let t = ta + node * len;
+            q += weight * s(top.x + t * d.x) * filter.eval(top.y + t * d.y);
+        }
+        acc += q * len * d.y;
+    }
+    e.sign() * acc
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gauss_legendre_rules_integrate_monomials_exactly() {
+        for n in [1usize, 2, 4, 8, 24] {
+            let rule = Rule::gauss_legendre(n);
+            let wsum: f64 = rule.0.iter().map(|p| p.1).sum();
+            assert!((wsum - 1.0).abs() < 1e-14, "n = {n}");
+            for k in 0..2 * n as i32 {
+                let q: f64 = rule.0.iter().map(|&(x, w)| w * x.powi(k)).sum();
+                let want = 1.0 / (k as f64 + 1.0);
+                assert!((q - want).abs() < 1e-14, "n = {n}, x^{k}: {q} vs {want}");
+            }
+        }
+    }
+
+    #[test]
+    fn gaussian_rule_is_converged() {
+        let f = Filter::Gaussian;
+        let r = f.radius();
+        let fine_knots: Vec<f64> = (0..=24).map(|k| -r + k as f64 * 0.125).collect();
+        let fine = Rule::gauss_legendre(24);
+        let mut worst = 0.0f64;
+        let mut state = 12345u64;
+        let mut rnd = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..2000 {
+            let a = DVec2::new(rnd() * 5.0 - 2.5, rnd() * 5.0 - 2.5);
+            let b = DVec2::new(rnd() * 5.0 - 2.5, rnd() * 5.0 - 2.5);
+            let Some(e) = EdgeBlock::new(a, b) else {
+                continue;
+            };
+            let got = edge_term(f, &e, DVec2::ZERO);
+            let want = edge_term_with(f, &fine_knots, &fine, &e, DVec2::ZERO);
+            worst = worst.max((got - want).abs());
+        }
+        println!("gaussian edge term, {GAUSSIAN_POINTS}-point rule vs 24-point: {worst:.2e}");
+        assert!(worst < 1e-13, "{worst}");
+    }
+
+    #[test]
+    fn full_footprint_is_one_and_outside_is_zero() {
+        let big = clip::rect(-10.0, -10.0, 10.0, 10.0);
+        for f in Filter::ALL {
+            let inside = coverage(&big, f, DVec2::new(0.3, -0.7));
+            assert!((inside - 1.0).abs() < 1e-14, "{f}: {inside}");
+            let outside = coverage(&big, f, DVec2::new(12.5, 0.0));
+            assert_eq!(outside, 0.0, "{f}");
+        }
+    }
 }

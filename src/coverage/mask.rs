@@ -1,0 +1,293 @@
+//! Sub-sample masks over the filter footprint (DESIGN §5, §7).
+//!
+//! `B` sub-samples cover the footprint `[cx - r, cx + r]²` on a stratified grid of
+//! `cols × rows` cells, one sample at each cell's centre. For `B` a perfect square (16, 64,
+//! 256, 1024, 4096) the grid is `√B × √B`; otherwise `rows` is the largest divisor of `B` not
+//! above `√B` and `cols = B / rows` (32 → 8 × 4, 128 → 16 × 8; a prime `B` gives one row).
+//! Each sample carries the exact filter weight of its cell, `Filter::rect_weight`, so the
+//! weights over the whole footprint sum to 1 (to rounding) and the weighted count converges to
+//! `F(P, c)` as `B` grows (the midpoint rule on cells). Bit `k = row · cols + col`, rows top to
+//! bottom, in `u64` words, least significant bit first (`bitvec`'s `Lsb0`).
+//!
+//! A sample `(sx, sy)` is inside `P` when `x_L(sy) ≤ sx < x_R(sy)` and `sy` lies in an edge's
+//! half-open range `[top, bottom)`, with the edge crossings computed from the top-down
+//! [`EdgeBlock`]s: polygons that tile the plane claim every sample exactly once.
+
+use bitvec::prelude::{BitSlice, BitVec, Lsb0};
+use glam::DVec2;
+
+use super::{CoverageModeError, EdgeBlock, Side};
+use crate::filter::Filter;
+
+/// Largest accepted `B`.
+pub const MAX_BITS: u32 = 4096;
+/// Most sample rows (`rows ≤ √B`).
+const MAX_ROWS: usize = 64;
+
+/// A prepared sample set for one filter.
+#[derive(Clone, Debug)]
+pub struct MaskCoverage {
+    radius: f64,
+    cols: usize,
+    rows: usize,
+    /// Cell width and height, pixels.
+    cell: DVec2,
+    /// `S` at the column boundaries (`cols + 1` values, first exactly 0, last exactly 1).
+    col_prefix: Vec<f64>,
+    /// Weight of each row of cells, `S(y_{j+1}) - S(y_j)`.
+    row_weight: Vec<f64>,
+    /// Weight of each sample, row-major.
+    weights: Vec<f64>,
+}
+
+/// Sample-column range `[lo, hi)` of one row; `lo = -1` / `hi = MAX` until an edge is seen.
+#[derive(Clone, Copy)]
+struct RowSpan {
+    lo: i32,
+    hi: i32,
+}
+
+impl MaskCoverage {
+    /// `bits` samples (1..=[`MAX_BITS`]) for `filter`.
+    pub fn new(filter: Filter, bits: u32) -> Result<Self, CoverageModeError> {
+        if !(1..=MAX_BITS).contains(&bits) {
+            return Err(CoverageModeError::MaskBits(bits));
+        }
+        let b = bits as usize;
+        let rows = (1..=b.isqrt()).rev().find(|&d| b.is_multiple_of(d)).unwrap_or(1);
+        let cols = b / rows;
+        let r = filter.radius();
+        let cell = DVec2::new(2.0 * r / cols as f64, 2.0 * r / rows as f64);
+        let edge = |k: usize, n: usize| -r + 2.0 * r * k as f64 / n as f64;
+        let col_prefix: Vec<f64> = (0..=cols)
+            .map(|i| filter.partial_sum(edge(i, cols)))
+            .collect();
+        let row_weight: Vec<f64> = (0..rows)
+            .map(|j| filter.interval_weight(edge(j, rows), edge(j + 1, rows)))
+            .collect();
+        let mut weights = Vec::with_capacity(b);
+        for j in 0..rows {
+            for i in 0..cols {
+                weights.push(filter.rect_weight(
+                    edge(i, cols),
+                    edge(i + 1, cols),
+                    edge(j, rows),
+                    edge(j + 1, rows),
+                ));
+            }
+        }
+        Ok(Self {
+            radius: r,
+            cols,
+            rows,
+            cell,
+            col_prefix,
+            row_weight,
+            weights,
+        })
+    }
+
+    /// `B`.
+    pub fn bits(&self) -> usize {
+        self.cols * self.rows
+    }
+
+    /// `(cols, rows)` of the sample grid.
+    pub fn grid(&self) -> (usize, usize) {
+        (self.cols, self.rows)
+    }
+
+    /// `u64` words per mask.
+    pub fn words(&self) -> usize {
+        self.bits().div_ceil(64)
+    }
+
+    /// The weight of each sample (bit order).
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// Sample `k`'s position relative to the pixel centre.
+    pub fn offset(&self, k: usize) -> DVec2 {
+        let (i, j) = (k % self.cols, k / self.cols);
+        DVec2::new(
+            -self.radius + (i as f64 + 0.5) * self.cell.x,
+            -self.radius + (j as f64 + 0.5) * self.cell.y,
+        )
+    }
+
+    /// Samples (columns or rows) whose centre offset is below `t` (relative to the centre).
+    #[inline]
+    fn count_below(&self, t: f64, cell: f64, n: usize) -> i32 {
+        ((t + self.radius) / cell - 0.5).ceil().clamp(0.0, n as f64) as i32
+    }
+
+    /// The column range of every sample row, from edge blocks that include every edge meeting
+    /// the footprint's rows.
+    fn row_spans<I: IntoIterator<Item = EdgeBlock>>(
+        &self,
+        edges: I,
+        c: DVec2,
+        spans: &mut [RowSpan; MAX_ROWS],
+    ) {
+        for s in spans.iter_mut().take(self.rows) {
+            *s = RowSpan {
+                lo: -1,
+                hi: i32::MAX,
+            };
+        }
+        for e in edges {
+            let j0 = self.count_below(e.top.y - c.y, self.cell.y, self.rows) as usize;
+            let j1 = self.count_below(e.bottom.y - c.y, self.cell.y, self.rows) as usize;
+            for (j, span) in spans.iter_mut().enumerate().take(j1).skip(j0) {
+                let sy = c.y + (-self.radius + (j as f64 + 0.5) * self.cell.y);
+                let i = self.count_below(e.x_at(sy) - c.x, self.cell.x, self.cols);
+                match e.side {
+                    Side::Left => span.lo = span.lo.max(i),
+                    Side::Right => span.hi = span.hi.min(i),
+                }
+            }
+        }
+    }
+
+    /// The weighted count of samples inside the polygon bounded by `edges` (see
+    /// [`Coverage::eval_edges`](super::Coverage::eval_edges)).
+    pub fn coverage_of_edges<I: IntoIterator<Item = EdgeBlock>>(&self, edges: I, c: DVec2) -> f64 {
+        let mut spans = [RowSpan { lo: 0, hi: 0 }; MAX_ROWS];
+        self.row_spans(edges, c, &mut spans);
+        let mut acc = 0.0;
+        for (span, w) in spans.iter().zip(&self.row_weight) {
+            if span.lo >= 0 && span.hi != i32::MAX && span.hi > span.lo {
+                acc += w * (self.col_prefix[span.hi as usize] - self.col_prefix[span.lo as usize]);
+            }
+        }
+        acc
+    }
+
+    /// Writes the mask of the polygon bounded by `edges` into `words` (cleared first; bits
+    /// past the end of `words` are dropped).
+    pub fn mask_edges_into<I: IntoIterator<Item = EdgeBlock>>(
+        &self,
+        edges: I,
+        c: DVec2,
+        words: &mut [u64],
+    ) {
+        let mut spans = [RowSpan { lo: 0, hi: 0 }; MAX_ROWS];
+        self.row_spans(edges, c, &mut spans);
+        words.fill(0);
+        for (j, span) in spans.iter().take(self.rows).enumerate() {
+            if span.lo >= 0 && span.hi != i32::MAX && span.hi > span.lo {
+                let base = j * self.cols;
+                set_range(words, base + span.lo as usize, base + span.hi as usize);
+            }
+        }
+    }
+
+    /// Writes the mask of `poly` at pixel centre `center` into `words`.
+    pub fn mask_into(&self, poly: &[DVec2], center: DVec2, words: &mut [u64]) {
+        self.mask_edges_into(EdgeBlock::of_polygon(poly), center, words);
+    }
+
+    /// The mask of `poly` at pixel centre `center`, `B` bits.
+    pub fn mask_of(&self, poly: &[DVec2], center: DVec2) -> BitVec<u64, Lsb0> {
+        let mut words = vec![0u64; self.words()];
+        self.mask_into(poly, center, &mut words);
+        let mut bits = BitVec::from_vec(words);
+        bits.truncate(self.bits());
+        bits
+    }
+
+    /// The summed weight of the set bits (bits past `B` are ignored).
+    pub fn weight_of(&self, bits: &BitSlice<u64, Lsb0>) -> f64 {
+        bits.iter_ones()
+            .map_while(|k| self.weights.get(k))
+            .sum::<f64>()
+    }
+
+    /// [`weight_of`](Self::weight_of) on raw words.
+    pub fn weight_of_words(&self, words: &[u64]) -> f64 {
+        let mut acc = 0.0;
+        for (w, &word) in words.iter().enumerate() {
+            let mut rest = word;
+            while rest != 0 {
+                let k = w * 64 + rest.trailing_zeros() as usize;
+                match self.weights.get(k) {
+                    Some(weight) => acc += weight,
+                    None => return acc,
+                }
+                rest &= rest - 1;
+            }
+        }
+        acc
+    }
+}
+
+/// Sets bits `[start, end)` of `words` (those that fit).
+fn set_range(words: &mut [u64], start: usize, end: usize) {
+    let end = end.min(words.len() * 64);
+    let mut k = start;
+    while k < end {
+        let w = k / 64;
+        let bit = k % 64;
+        let n = (end - k).min(64 - bit);
+        let run = if n == 64 {
+            u64::MAX
+        } else {
+            ((1u64 << n) - 1) << bit
+        };
+        words[w] |= run;
+        k += n;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::clip;
+
+    #[test]
+    fn grids_and_weights() {
+        for (b, grid) in [(16, (4, 4)), (256, (16, 16)), (32, (8, 4)), (7, (7, 1))] {
+            let m = MaskCoverage::new(Filter::Tent2, b).unwrap();
+            assert_eq!(m.grid(), grid);
+            let total: f64 = m.weights().iter().sum();
+            assert!((total - 1.0).abs() < 1e-14, "{b}: {total}");
+        }
+        assert!(MaskCoverage::new(Filter::Box, 0).is_err());
+        assert!(MaskCoverage::new(Filter::Box, MAX_BITS + 1).is_err());
+    }
+
+    #[test]
+    fn mask_bits_match_a_point_in_polygon_test() {
+        let poly = [
+            DVec2::new(0.1, 0.2),
+            DVec2::new(1.3, 0.45),
+            DVec2::new(0.7, 1.6),
+        ];
+        let center = DVec2::new(0.5, 0.5);
+        for f in [Filter::Box, Filter::Mitchell] {
+            let m = MaskCoverage::new(f, 1024).unwrap();
+            let bits = m.mask_of(&poly, center);
+            let planes = clip::half_planes(&poly);
+            for k in 0..m.bits() {
+                let p = center + m.offset(k);
+                let inside = planes.iter().all(|h| h.eval(p) < 0.0);
+                assert_eq!(bits[k], inside, "{f} bit {k} at {p}");
+            }
+            let direct = m.coverage_of_edges(EdgeBlock::of_polygon(&poly), center);
+            assert!((m.weight_of(&bits) - direct).abs() < 1e-14);
+            assert!((m.weight_of_words(bits.as_raw_slice()) - direct).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn set_range_spans_words() {
+        let mut w = [0u64; 3];
+        set_range(&mut w, 60, 130);
+        assert_eq!(w[0], 0xF << 60);
+        assert_eq!(w[1], u64::MAX);
+        assert_eq!(w[2], 0b11);
+        set_range(&mut w, 190, 400);
+        assert_eq!(w[2] >> 62, 0b11);
+    }
+}
