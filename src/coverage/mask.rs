@@ -54,7 +54,10 @@ impl MaskCoverage {
             return Err(CoverageModeError::MaskBits(bits));
         }
         let b = bits as usize;
-        let rows = (1..=b.isqrt()).rev().find(|&d| b.is_multiple_of(d)).unwrap_or(1);
+        let rows = (1..=b.isqrt())
+            .rev()
+            .find(|&d| b.is_multiple_of(d))
+            .unwrap_or(1);
         let cols = b / rows;
         let r = filter.radius();
         let cell = DVec2::new(2.0 * r / cols as f64, 2.0 * r / rows as f64);

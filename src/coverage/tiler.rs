@@ -65,6 +65,20 @@ impl FilterTiler {
     /// Visits every pixel of the `width × height` image whose filter footprint `poly` (convex,
     /// positive area, finite) touches, in scan order, calling `emit(x, y, F)` for each nonzero
     /// `F`. A polygon that is not finite or has no left or right edge yields nothing.
+    ///
+    /// ```
+    /// use glam::DVec2;
+    /// use prefilter::coverage::{Coverage, CoverageMode, FilterTiler};
+    /// use prefilter::filter::Filter;
+    /// use prefilter::geometry::clip;
+    /// let cov = Coverage::new(Filter::Box, CoverageMode::Exact).unwrap();
+    /// // Pixels 1..4 fully, plus half of the column to the right.
+    /// let square = clip::rect(1.0, 1.0, 4.5, 4.0);
+    /// let mut total = 0.0;
+    /// let stats = FilterTiler::new().tile(&cov, &square, 8, 8, |_, _, f| total += f);
+    /// assert_eq!(stats.interior_pixels, 9);
+    /// assert!((total - 10.5).abs() < 1e-12);
+    /// ```
     pub fn tile(
         &mut self,
         coverage: &Coverage,
