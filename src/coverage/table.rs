@@ -5,8 +5,12 @@
 //! reaching from the edge's midpoint `x_mid` to the left of the footprint, whose weight is
 //! Crow's four look-ups, two subtractions and two multiplications with the left side at `-r`:
 //! `(T(yb - cy) - T(ya - cy)) · T(x_mid - cx)`, `T` a [`PartialSumTable`] of `N` entries. The
-//! error falls as the pieces shrink (midpoint rule, `O(n⁻²)` where `S` is smooth) and as the
-//! table grows (`O(N⁻²)`); `tests/coverage.rs` prints both.
+//! error falls as the pieces shrink (the midpoint rule in `y`) and as the table grows
+//! (`O(N⁻²)`). Measured against [`exact`](super::exact) on random polygons
+//! (`tests/coverage.rs`, Mitchell): `table:16:1` max 2.5e-1 / mean 6.7e-3, `table:64:4`
+//! 3.0e-2 / 7.3e-4, `table:256:16` 3.7e-3 / 7.3e-5, `table:1024:64` 5.5e-4 / 5.1e-6. The worst
+//! case stays near `O(1/n)` because one piece of a nearly horizontal edge can span the whole
+//! footprint in `x`; the mean falls about as `n⁻²`.
 //!
 //! Edges wholly left of the footprint add nothing and edges wholly right of it add
 //! `T(yb - cy) - T(ya - cy)`, without cutting. An edge shorter than a sub-scanline is one
