@@ -271,18 +271,31 @@ impl FromStr for Filter {
 mod gaussian {
     use super::{GAUSSIAN_RADIUS as R, GAUSSIAN_SIGMA as SIGMA};
 
+    /// `exp(-r²/2σ²)` and the normalizer `Z`, computed once.
+    fn constants() -> (f64, f64) {
+        static CONSTANTS: std::sync::OnceLock<(f64, f64)> = std::sync::OnceLock::new();
+        *CONSTANTS.get_or_init(|| {
+            let edge = (-R * R / (2.0 * SIGMA * SIGMA)).exp();
+            (edge, 2.0 * raw_integral_with(R, edge))
+        })
+    }
+
     fn edge_value() -> f64 {
-        (-R * R / (2.0 * SIGMA * SIGMA)).exp()
+        constants().0
     }
 
     /// `∫_0^u` of the unnormalized kernel.
-    fn raw_integral(u: f64) -> f64 {
+    fn raw_integral_with(u: f64, edge: f64) -> f64 {
         SIGMA * (std::f64::consts::PI / 2.0).sqrt() * erf(u / (SIGMA * std::f64::consts::SQRT_2))
-            - edge_value() * u
+            - edge * u
+    }
+
+    fn raw_integral(u: f64) -> f64 {
+        raw_integral_with(u, edge_value())
     }
 
     fn normalizer() -> f64 {
-        2.0 * raw_integral(R)
+        constants().1
     }
 
     pub(super) fn eval(u: f64) -> f64 {
