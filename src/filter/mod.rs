@@ -173,10 +173,7 @@ impl Filter {
             return 0.0;
         }
         match self.pieces() {
-            Some(pieces) => pieces
-                .iter()
-                .find(|p| u <= p.hi)
-                .map_or(0.0, |p| p.eval(u)),
+            Some(pieces) => pieces.iter().find(|p| u <= p.hi).map_or(0.0, |p| p.eval(u)),
             None => gaussian::eval(u),
         }
     }

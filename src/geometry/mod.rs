@@ -6,7 +6,6 @@ pub mod polygon;
 pub mod project;
 
 pub use polygon::{
-    ColorPlane, Facing, Plane, PolygonId, ProjectionStats, ScreenPolygon, ScreenScene,
-    ScreenVertex,
+    ColorPlane, Facing, Plane, PolygonId, ProjectionStats, ScreenPolygon, ScreenScene, ScreenVertex,
 };
 pub use project::project;

@@ -252,7 +252,11 @@ impl ScreenScene {
             source: 0,
             facing: Facing::Front,
             vertices,
-            depth: Plane { a: 0.0, b: 0.0, c: z },
+            depth: Plane {
+                a: 0.0,
+                b: 0.0,
+                c: z,
+            },
             color: ColorPlane::constant(color),
         });
         Some(id)
