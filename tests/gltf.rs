@@ -344,6 +344,24 @@ fn normals_go_through_the_inverse_transpose() {
 }
 
 #[test]
+fn zero_normals_are_kept_and_counted() {
+    let mut d = Doc::new();
+    let p = d.vec3(&TRIANGLE);
+    let n = d.vec3(&[[0.0, 0.0, 1.0], [0.0, 0.0, 0.0], [0.0, 0.0, 2.0]]);
+    d.mesh_node(
+        json!([{"attributes": {"POSITION": p, "NORMAL": n}}]),
+        json!({}),
+    );
+    let loaded = load_doc(&d);
+    assert_eq!(loaded.stats.zero_normals, 1);
+    assert_eq!(
+        loaded.scene.meshes[0].normals.as_ref().unwrap(),
+        &vec![Vec3::Z, Vec3::ZERO, Vec3::Z],
+        "normals are renormalized"
+    );
+}
+
+#[test]
 fn mirroring_transforms_flip_the_winding() {
     for (scale, normal_z) in [
         ([1.0, 1.0, 1.0], 1.0),
@@ -1190,6 +1208,13 @@ fn memory_bound_refuses_up_front() {
     assert!(
         matches!(err, GltfError::TooLarge { limit: 100, .. }),
         "{err}"
+    );
+    let path = temp_dir("memory").join("small.glb");
+    std::fs::write(&path, &small).unwrap();
+    let err = gltf::load(&path, &LoadOptions::DEFAULT.with_max_bytes(50)).unwrap_err();
+    assert!(
+        matches!(err, GltfError::TooLarge { needed, limit: 50, .. } if needed == small.len() as u64),
+        "file size refused before reading: {err}"
     );
     let ok = gltf::load_slice(&small, None, "t.glb", &LoadOptions::DEFAULT).unwrap();
     assert!(

@@ -35,7 +35,9 @@
 //!    `0.0`). Exporters split vertices for texture coordinates too; those copies weld back and
 //!    the smooth edge between them is shared again. Vertices that differ in normal or colour stay
 //!    split: those are creases and colour boundaries and must be found as edges without a
-//!    neighbour.
+//!    neighbour. Each primitive of each mesh instance is its own [`Mesh`] (one material per
+//!    mesh); exporters split primitives by material, so an edge between two primitives is a
+//!    material boundary, which is tagged anyway. Vertices no kept triangle uses are dropped.
 //! 7. **Materials**: `baseColorFactor` (linear; alpha dropped), `doubleSided`,
 //!    `KHR_materials_unlit`. Primitives without a material get glTF's default material (white,
 //!    lit, single-sided), appended after the file's materials. `COLOR_0` becomes
@@ -176,6 +178,9 @@ pub struct LoadStats {
     pub degenerate_triangles: usize,
     /// Indices left over at the end of a triangle list whose length is not a multiple of 3.
     pub leftover_indices: usize,
+    /// Emitted vertices whose normal has zero length (zero in the file, or flattened by a
+    /// singular transform); they keep the zero normal, so lighting adds only ambient there.
+    pub zero_normals: usize,
     /// Primitives skipped because they are points or lines.
     pub primitives_skipped: usize,
     /// Camera nodes found in the scene.
@@ -304,12 +309,23 @@ impl GltfError {
 }
 
 /// Loads a `.gltf` or `.glb` file; external buffers are resolved relative to its directory.
+///
+/// A file larger than [`LoadOptions::max_bytes`] is refused before it is read.
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded, GltfError> {
     let file = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| GltfError::Unreadable {
+    let unreadable = |source| GltfError::Unreadable {
         file: file.clone(),
         source,
-    })?;
+    };
+    let size = std::fs::metadata(path).map_err(unreadable)?.len();
+    if size > options.max_bytes {
+        return Err(GltfError::TooLarge {
+            file,
+            needed: size,
+            limit: options.max_bytes,
+        });
+    }
+    let bytes = std::fs::read(path).map_err(unreadable)?;
     let base = path.parent().map(|p| {
         if p.as_os_str().is_empty() {
             Path::new(".")
@@ -322,6 +338,26 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded, GltfError> {
 
 /// Loads glTF or GLB bytes. `base_dir` resolves external buffer URIs (without it they are
 /// refused); `name` is the file name used in error messages.
+///
+/// ```
+/// use prefilter::scene::gltf::{load_slice, LoadOptions};
+/// // One triangle, (0,0,0) (1,0,0) (0,1,0), positions in a base64 data URI.
+/// let floats: Vec<u8> = [0f32, 0., 0., 1., 0., 0., 0., 1., 0.]
+///     .iter().flat_map(|v| v.to_le_bytes()).collect();
+/// use base64::Engine;
+/// let uri = base64::engine::general_purpose::STANDARD.encode(&floats);
+/// let json = format!(r#"{{"asset": {{"version": "2.0"}}, "scenes": [{{"nodes": [0]}}],
+///   "nodes": [{{"mesh": 0}}], "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}}}]}}],
+///   "accessors": [{{"bufferView": 0, "componentType": 5126, "type": "VEC3", "count": 3,
+///                   "min": [0, 0, 0], "max": [1, 1, 0]}}],
+///   "bufferViews": [{{"buffer": 0, "byteLength": 36}}],
+///   "buffers": [{{"byteLength": 36, "uri": "data:application/octet-stream;base64,{uri}"}}]}}"#);
+/// let loaded = load_slice(json.as_bytes(), None, "tri.gltf", &LoadOptions::DEFAULT).unwrap();
+/// assert_eq!(loaded.scene.meshes[0].positions[1], glam::Vec3::X);
+/// assert_eq!(loaded.stats.triangles, 1);
+/// assert!(load_slice(b"nonsense", None, "x.glb", &LoadOptions::DEFAULT)
+///     .unwrap_err().to_string().starts_with("x.glb: "));
+/// ```
 pub fn load_slice(
     bytes: &[u8],
     base_dir: Option<&Path>,
@@ -1334,6 +1370,9 @@ impl<'a> Loader<'a> {
             welder.mesh.push_polygon(&tri);
         }
         stats.vertices_welded += welder.welded;
+        if let Some(normals) = &welder.mesh.normals {
+            stats.zero_normals += normals.iter().filter(|n| **n == Vec3::ZERO).count();
+        }
         Ok((welder.mesh.polygon_count() > 0).then_some(welder.mesh))
     }
 
