@@ -5,6 +5,7 @@
 pub mod edges;
 pub mod point;
 pub mod scanline;
+pub mod spec;
 pub mod supersample;
 
 use std::time::Duration;
@@ -96,6 +97,35 @@ impl RenderStats {
         self.bytes = bytes as u64;
         self.bytes_per_pixel = bytes as f64 / pixels.max(1) as f64;
     }
+}
+
+/// Largest image accepted, in pixels (2²⁸ ≈ 268 M pixels, 16384 × 16384): methods allocate a
+/// few tens of bytes per pixel, so larger images are refused up front rather than failing on
+/// allocation.
+pub const MAX_PIXELS: u64 = 1 << 28;
+
+/// An image size refused up front.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("image size {width}x{height} ({pixels} pixels) exceeds the limit of {limit} pixels")]
+pub struct SizeError {
+    pub width: u32,
+    pub height: u32,
+    pub pixels: u64,
+    pub limit: u64,
+}
+
+/// Refuses image sizes whose buffers would not fit ([`MAX_PIXELS`]), or that are empty.
+pub fn check_image_size(width: u32, height: u32) -> Result<(), SizeError> {
+    let pixels = u64::from(width) * u64::from(height);
+    if pixels == 0 || pixels > MAX_PIXELS {
+        return Err(SizeError {
+            width,
+            height,
+            pixels,
+            limit: MAX_PIXELS,
+        });
+    }
+    Ok(())
 }
 
 /// A rendering method: renders a screen scene with a reconstruction filter.
