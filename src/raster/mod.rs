@@ -4,6 +4,7 @@
 
 pub mod edges;
 pub mod point;
+pub mod reference;
 pub mod supersample;
 
 use std::time::Duration;
@@ -112,6 +113,8 @@ pub enum Method {
     Point,
     /// The conventional tiler at sub-sample positions, then a discrete down-filter.
     Supersample(supersample::SupersampleOptions),
+    /// Ground truth: exact where layered, a dense stratified supersampler elsewhere.
+    Reference(reference::ReferenceOptions),
 }
 
 impl Method {
@@ -119,6 +122,7 @@ impl Method {
         match self {
             Method::Point => &point::PointSampler,
             Method::Supersample(o) => o,
+            Method::Reference(o) => o,
         }
     }
 
