@@ -255,8 +255,10 @@ mod gaussian {
             - edge_value() * u
     }
 
+    /// `∫_{-r}^{r}` of the unnormalized kernel, computed once (the `erf` series is slow).
     fn normalizer() -> f64 {
-        2.0 * raw_integral(R)
+        static Z: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
+        *Z.get_or_init(|| 2.0 * raw_integral(R))
     }
 
     pub(super) fn eval(u: f64) -> f64 {
