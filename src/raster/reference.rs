@@ -39,8 +39,10 @@
 //!
 //! Speed: polygons are binned into 16 × 16-pixel tiles by their footprint-dilated bounds, and
 //! rows run in parallel with rayon (each pixel is computed on its own, so the image is
-//! bit-identical under any thread count). A 256 × 256 image of a few thousand polygons takes
-//! about a second in release mode (the `reference_speed_*` test prints the figure).
+//! bit-identical under any thread count). Cells that are whole rectangles (most of them, inside
+//! polygons) are integrated as products of two 1-D Gauss–Legendre sums. Measured on two shared
+//! cores, release mode, a 256 × 256 image of 2920 layered polygons (`reference_speed_256`):
+//! box 0.11 s, tent1 0.24 s, tent2 0.16 s, Gaussian 1.8 s, Mitchell 1.3 s.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -63,6 +65,9 @@ const AREA_EPSILON_FRACTION: f64 = 1e-12;
 /// Two clipped polygons are separated when one has an edge with every vertex of the other at
 /// most this far (pixels) inside it.
 const SEPARATION_TOLERANCE: f64 = 1e-11;
+/// Relative tolerance of [`as_rectangle`]: a cell this close to its bounding box is
+/// integrated as the box (an error of at most this fraction of the cell's weight).
+const RECTANGLE_TOLERANCE: f64 = 1e-13;
 /// Tile size of the polygon bins, pixels.
 const TILE: u32 = 16;
 /// Width of the extra quadrature cells for a kernel that is not piecewise polynomial, pixels.
@@ -318,10 +323,13 @@ impl ReferenceImage {
     /// The unresolved pixels, row-major.
     pub fn unresolved(&self) -> impl Iterator<Item = (u32, u32, Reason)> + '_ {
         let w = self.rendered.image.width.max(1);
-        self.paths.iter().enumerate().filter_map(move |(i, p)| match p {
-            PixelPath::Unresolved(r) => Some(((i as u32) % w, (i as u32) / w, *r)),
-            _ => None,
-        })
+        self.paths
+            .iter()
+            .enumerate()
+            .filter_map(move |(i, p)| match p {
+                PixelPath::Unresolved(r) => Some(((i as u32) % w, (i as u32) / w, *r)),
+                _ => None,
+            })
     }
 }
 
@@ -546,10 +554,12 @@ impl<'a> Prepared<'a> {
                     continue;
                 }
                 let (pa, pb) = (&polys[a.index], &polys[b.index]);
-                let (lo, hi) = common.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |acc, p| {
-                    let d = pa.depth.at(p.x, p.y) - pb.depth.at(p.x, p.y);
-                    (acc.0.min(d), acc.1.max(d))
-                });
+                let (lo, hi) = common
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |acc, p| {
+                        let d = pa.depth.at(p.x, p.y) - pb.depth.at(p.x, p.y);
+                        (acc.0.min(d), acc.1.max(d))
+                    });
                 // Ids ascend with the index, so on a tie `i` (smaller id) is in front.
                 let i_in_front = if hi <= DEPTH_EPSILON && lo >= -DEPTH_EPSILON {
                     true
@@ -663,12 +673,32 @@ impl<'a> Prepared<'a> {
                     continue;
                 }
                 clip_slab(&slab, DVec2::Y, y0, y1, slo.y, shi.y, &mut cell, &mut tmp);
+                if let Some((clo, chi)) = as_rectangle(&cell) {
+                    acc += self.rectangle_moments(clo, chi, center);
+                    continue;
+                }
                 for t in 1..cell.len().saturating_sub(1) {
                     acc += self.triangle_moments(cell[0], cell[t], cell[t + 1], center);
                 }
             }
         }
         acc
+    }
+
+    /// Moments over an axis-aligned rectangle: the integrand is separable, so two 1-D
+    /// Gauss–Legendre sums give `∫h`, `∫h·t` in each direction.
+    fn rectangle_moments(&self, lo: DVec2, hi: DVec2, center: DVec2) -> DVec3 {
+        let line = |a: f64, b: f64| {
+            let len = b - a;
+            self.rule.line.iter().fold((0.0, 0.0), |(s0, s1), &(u, w)| {
+                let t = a + u * len;
+                let h = w * len * self.filter.eval(t);
+                (s0 + h, s1 + h * t)
+            })
+        };
+        let (x0, x1) = line(lo.x - center.x, hi.x - center.x);
+        let (y0, y1) = line(lo.y - center.y, hi.y - center.y);
+        DVec3::new(x0 * y0, x1 * y0, x0 * y1)
     }
 
     fn triangle_moments(&self, a: DVec2, b: DVec2, c: DVec2, center: DVec2) -> DVec3 {
@@ -817,9 +847,8 @@ fn assemble(
 
     let count = |f: &dyn Fn(&PixelPath) -> bool| paths.iter().filter(|p| f(p)).count();
     let exact = count(&|p| *p == PixelPath::Exact);
-    let by_reason = |r: Reason| {
-        count(&|p| *p == PixelPath::Sampled(r) || *p == PixelPath::Unresolved(r))
-    };
+    let by_reason =
+        |r: Reason| count(&|p| *p == PixelPath::Sampled(r) || *p == PixelPath::Unresolved(r));
     let sampled = count(&|p| matches!(p, PixelPath::Sampled(_)));
     let unresolved = count(&|p| matches!(p, PixelPath::Unresolved(_)));
     stats.notes.push(format!(
@@ -866,7 +895,11 @@ fn assemble(
         stats.notes.push(format!(
             "unresolved pixels (NaN): {}{}",
             listed.join(" "),
-            if unresolved > LISTED_PIXELS { " …" } else { "" }
+            if unresolved > LISTED_PIXELS {
+                " …"
+            } else {
+                ""
+            }
         ));
     }
     let skipped = prepared.valid.iter().filter(|v| !**v).count();
@@ -916,6 +949,23 @@ fn boxes_overlap(alo: DVec2, ahi: DVec2, blo: DVec2, bhi: DVec2) -> bool {
     alo.x < bhi.x && blo.x < ahi.x && alo.y < bhi.y && blo.y < ahi.y
 }
 
+/// The bounds of a convex cell that is its own bounding box (every vertex at a corner, the
+/// area that of the box, both to rounding), or `None`.
+fn as_rectangle(cell: &[DVec2]) -> Option<(DVec2, DVec2)> {
+    if cell.len() < 4 {
+        return None;
+    }
+    let (lo, hi) = point_bounds(cell);
+    let size = hi - lo;
+    let tol = RECTANGLE_TOLERANCE * (1.0 + lo.abs().max(hi.abs()).max_element());
+    let near = |a: f64, b: f64| (a - b).abs() <= tol;
+    let corners = cell
+        .iter()
+        .all(|p| (near(p.x, lo.x) || near(p.x, hi.x)) && (near(p.y, lo.y) || near(p.y, hi.y)));
+    let full = clip::signed_area(cell) >= (1.0 - RECTANGLE_TOLERANCE) * size.x * size.y;
+    (corners && full).then_some((lo, hi))
+}
+
 /// True when an edge of one convex polygon has the whole other polygon on its outer side
 /// (within [`SEPARATION_TOLERANCE`]): their overlap is then negligible.
 fn separated(a: &[DVec2], b: &[DVec2]) -> bool {
@@ -945,11 +995,25 @@ fn clip_slab(
     out.clear();
     out.extend_from_slice(poly);
     if min < lo {
-        clip::clip_into(out, HalfPlane { normal: -axis, offset: -lo }, tmp);
+        clip::clip_into(
+            out,
+            HalfPlane {
+                normal: -axis,
+                offset: -lo,
+            },
+            tmp,
+        );
         std::mem::swap(out, tmp);
     }
     if max > hi && !out.is_empty() {
-        clip::clip_into(out, HalfPlane { normal: axis, offset: hi }, tmp);
+        clip::clip_into(
+            out,
+            HalfPlane {
+                normal: axis,
+                offset: hi,
+            },
+            tmp,
+        );
         std::mem::swap(out, tmp);
     }
 }
@@ -1015,6 +1079,8 @@ fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
 struct TriangleRule {
     order: usize,
     points: Vec<RulePoint>,
+    /// The 1-D Gauss–Legendre rule on `[0, 1]` it is made of (for rectangular cells).
+    line: Vec<(f64, f64)>,
 }
 
 /// Barycentric coordinates and weight (the weights sum to ½, the reference triangle's area).
@@ -1035,7 +1101,11 @@ impl TriangleRule {
                 });
             }
         }
-        Self { order, points }
+        Self {
+            order,
+            points,
+            line: gl,
+        }
     }
 }
 
@@ -1123,6 +1193,53 @@ mod tests {
         assert!((m.x - area).abs() < 1e-15);
         assert!((m.y - area * (centroid.x - center.x)).abs() < 1e-15);
         assert!((m.z - area * (centroid.y - center.y)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn rectangle_cells_match_the_triangle_rule() {
+        let scene = ScreenScene::new(4, 4, Vec3::ZERO);
+        let center = DVec2::new(1.5, 1.5);
+        for filter in Filter::ALL {
+            let prepared = Prepared::new(&scene, filter, &ReferenceOptions::DEFAULT);
+            // A cell inside one knot interval in each direction.
+            let (lo, hi) = (DVec2::new(1.55, 1.6), DVec2::new(1.9, 1.95));
+            let cell = clip::rect(lo.x, lo.y, hi.x, hi.y);
+            assert_eq!(as_rectangle(&cell), Some((lo, hi)));
+            let by_box = prepared.rectangle_moments(lo, hi, center);
+            let by_triangles = prepared.triangle_moments(cell[0], cell[1], cell[2], center)
+                + prepared.triangle_moments(cell[0], cell[2], cell[3], center);
+            assert!(
+                (by_box - by_triangles).abs().max_element() < 1e-15,
+                "{filter}"
+            );
+        }
+        let tri = [
+            DVec2::new(0.0, 0.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(1.0, 1.0),
+            DVec2::new(0.0, 1.0 + 1e-9),
+        ];
+        assert_eq!(as_rectangle(&tri), None);
+    }
+
+    #[test]
+    fn gaussian_triangle_rule_is_converged() {
+        // The Gaussian is not polynomial: compare the production rule on a cell-sized
+        // triangle against a much higher order.
+        let scene = ScreenScene::new(4, 4, Vec3::ZERO);
+        let mut prepared = Prepared::new(&scene, Filter::Gaussian, &ReferenceOptions::DEFAULT);
+        let center = DVec2::new(1.5, 1.5);
+        let (a, b, c) = (
+            DVec2::new(1.0, 1.0),
+            DVec2::new(1.5, 1.1),
+            DVec2::new(1.2, 1.5),
+        );
+        let production = prepared.triangle_moments(a, b, c, center);
+        prepared.rule = TriangleRule::new(24);
+        let fine = prepared.triangle_moments(a, b, c, center);
+        let err = (production - fine).abs().max_element();
+        println!("gaussian triangle rule {SMOOTH_ORDER}x{SMOOTH_ORDER} vs 24x24: {err:.1e}");
+        assert!(err < 1e-15, "{err}");
     }
 
     #[test]
