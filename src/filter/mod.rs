@@ -294,6 +294,7 @@ mod gaussian {
         raw_integral_with(u, edge_value())
     }
 
+    /// `∫_{-r}^{r}` of the unnormalized kernel (cached: the `erf` series is slow).
     fn normalizer() -> f64 {
         constants().1
     }

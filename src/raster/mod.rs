@@ -4,6 +4,7 @@
 
 pub mod edges;
 pub mod point;
+pub mod reference;
 pub mod scanline;
 pub mod spec;
 pub mod supersample;
@@ -146,6 +147,8 @@ pub enum Method {
     /// The single-pass scanning algorithm: exact visible segments on sub-scanlines, each
     /// splatted with equation (5).
     Scanline(scanline::ScanlineOptions),
+    /// Ground truth: exact where layered, a dense stratified supersampler elsewhere.
+    Reference(reference::ReferenceOptions),
 }
 
 impl Method {
@@ -154,6 +157,7 @@ impl Method {
             Method::Point => &point::PointSampler,
             Method::Supersample(o) => o,
             Method::Scanline(o) => o,
+            Method::Reference(o) => o,
         }
     }
 

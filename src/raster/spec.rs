@@ -9,6 +9,7 @@
 use std::str::FromStr;
 
 use super::Method;
+use super::reference::ReferenceOptions;
 use super::scanline::ScanlineOptions;
 use super::supersample::{DownFilter, SamplePattern, SupersampleOptions};
 
@@ -21,7 +22,7 @@ pub struct SpecError {
 }
 
 /// The method names, for help texts.
-pub const METHOD_NAMES: &str = "point, supersample, scanline";
+pub const METHOD_NAMES: &str = "point, supersample, scanline, reference";
 
 fn parse_value<T: FromStr>(spec: &str, key: &str, v: &str) -> Result<T, SpecError>
 where
@@ -95,6 +96,20 @@ impl FromStr for Method {
                 }
                 Ok(Method::Scanline(o))
             }
+            "reference" => {
+                let mut o = ReferenceOptions::DEFAULT;
+                for (k, v) in options {
+                    match k {
+                        None | Some("mode") => o = o.with_mode(parse_value(spec, "mode", v)?),
+                        Some("samples") => {
+                            o = o.with_samples_per_pixel(parse_value(spec, "samples", v)?)
+                        }
+                        Some("replicas") => o = o.with_replicas(parse_value(spec, "replicas", v)?),
+                        _ => return Err(unknown(k, v)),
+                    }
+                }
+                Ok(Method::Reference(o))
+            }
             _ => Err(err(format!(
                 "unknown method (expected one of: {METHOD_NAMES})"
             ))),
@@ -109,6 +124,10 @@ impl Method {
             Method::Point => "point".into(),
             Method::Supersample(o) => format!("supersample/{}/weights={}", o.pattern, o.weights),
             Method::Scanline(o) => format!("scanline/{}", o.subscanlines),
+            Method::Reference(o) => format!(
+                "reference/mode={}/samples={}/replicas={}",
+                o.mode, o.samples_per_pixel, o.replicas
+            ),
         }
     }
 }
@@ -127,6 +146,8 @@ mod tests {
             "supersample/grid3",
             "supersample/rotated-grid",
             "scanline/64",
+            "reference",
+            "reference/exact/samples=256",
         ] {
             let m: Method = s.parse().unwrap();
             assert_eq!(m.spec().parse::<Method>().unwrap(), m, "{s}");
