@@ -1,0 +1,416 @@
+//! Selective filtering (Crow, "Improved Efficiency Through Selective Filtering"; DESIGN §6):
+//! before any hidden-surface work, tag the edges that can alias and the pixels whose filter
+//! footprint they enter, so that the expensive coverage records are kept only there.
+//!
+//! An edge is tagged when it has no neighbour in the [`Adjacency`] list (surface edges, and —
+//! because meshes split vertices there — creases and colour boundaries), when its neighbour
+//! faces the other way (a silhouette of a double-sided surface), or when its polygon is small
+//! or thin (Crow's rounded cube seen from afar). Untagged edges join two front-facing polygons
+//! of one smooth surface; they are point-sampled with the watertight fill rule.
+//!
+//! One discontinuity is not an edge of any polygon: the line where two interpenetrating
+//! polygons cross. Tagging finds those lines too (pairs of overlapping polygons, binned by
+//! screen tile, whose depth difference changes sign over their overlap) and tags the pixels
+//! along them, so that the records resolve them per sub-sample.
+
+use bitvec::vec::BitVec;
+use glam::DVec2;
+
+use super::adjacency::Adjacency;
+use super::{ScreenPolygon, ScreenScene};
+
+/// Thresholds for tagging small and thin polygons.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TagOptions {
+    /// A polygon of area below this many square pixels has every edge tagged. Default 1.0.
+    pub small_area: f64,
+    /// A polygon narrower than this many pixels (its least width across any edge direction)
+    /// has every edge tagged. Default 1.0.
+    pub thin_width: f64,
+    /// Tag the pixels along lines where two polygons' depths cross. Default true.
+    pub intersections: bool,
+}
+
+impl TagOptions {
+    /// The documented defaults.
+    pub const DEFAULT: TagOptions = TagOptions {
+        small_area: 1.0,
+        thin_width: 1.0,
+        intersections: true,
+    };
+}
+
+impl Default for TagOptions {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// Edge tags per polygon and the tagged-pixel bitmap.
+#[derive(Clone, Debug)]
+pub struct Tags {
+    /// `edge_tags[offsets[p] + e]`: edge `e` of polygon `p` is tagged.
+    edge_tags: BitVec,
+    offsets: Vec<u32>,
+    /// One bit per pixel, row-major: the pixel's filter footprint meets a tagged edge.
+    pub pixels: BitVec,
+    /// Number of tagged edges.
+    pub tagged_edges: usize,
+    /// Number of polygons tagged as small or thin.
+    pub small_polygons: usize,
+    /// Number of interpenetration lines tagged.
+    pub intersection_lines: usize,
+}
+
+/// The least width of a convex polygon: the minimum over its edges of the largest distance
+/// of a vertex from that edge's line.
+pub fn min_width(points: &[DVec2]) -> f64 {
+    let n = points.len();
+    let mut best = f64::INFINITY;
+    for i in 0..n {
+        let a = points[i];
+        let d = points[(i + 1) % n] - a;
+        let len = d.length();
+        if len == 0.0 {
+            continue;
+        }
+        let far = points
+            .iter()
+            .map(|&p| d.perp_dot(p - a).abs() / len)
+            .fold(0.0, f64::max);
+        best = best.min(far);
+    }
+    best
+}
+
+impl Tags {
+    /// Tags `scene` for a filter of radius `radius` (pixels).
+    pub fn build(
+        scene: &ScreenScene,
+        adjacency: &Adjacency,
+        radius: f64,
+        options: &TagOptions,
+    ) -> Tags {
+        let mut offsets = Vec::with_capacity(scene.polygons.len() + 1);
+        offsets.push(0u32);
+        for p in &scene.polygons {
+            offsets.push(offsets.last().unwrap() + p.vertices.len() as u32);
+        }
+        let mut edge_tags = BitVec::repeat(false, *offsets.last().unwrap() as usize);
+        let mut pixels = BitVec::repeat(false, scene.pixel_count());
+        let mut tagged_edges = 0;
+        let mut small_polygons = 0;
+        let mut points = Vec::new();
+        for (p, poly) in scene.polygons.iter().enumerate() {
+            points.clear();
+            points.extend(poly.points());
+            let small = poly.area() < options.small_area || min_width(&points) < options.thin_width;
+            small_polygons += usize::from(small);
+            let n = points.len();
+            for e in 0..n {
+                let tagged = small
+                    || match adjacency.neighbour(poly.id, e) {
+                        None => true,
+                        Some(q) => scene.polygons[q as usize].facing != poly.facing,
+                    };
+                if tagged {
+                    edge_tags.set(offsets[p] as usize + e, true);
+                    tagged_edges += 1;
+                    mark_segment(
+                        &mut pixels,
+                        scene.width,
+                        scene.height,
+                        points[e],
+                        points[(e + 1) % n],
+                        radius,
+                    );
+                }
+            }
+        }
+        let intersection_lines = if options.intersections {
+            mark_intersections(scene, &mut pixels, radius)
+        } else {
+            0
+        };
+        Tags {
+            edge_tags,
+            offsets,
+            pixels,
+            tagged_edges,
+            small_polygons,
+            intersection_lines,
+        }
+    }
+
+    /// Every pixel tagged (records everywhere: `--tagging off`), every edge tagged.
+    pub fn everything(scene: &ScreenScene) -> Tags {
+        let offsets: Vec<u32> = std::iter::once(0)
+            .chain(scene.polygons.iter().scan(0u32, |acc, p| {
+                *acc += p.vertices.len() as u32;
+                Some(*acc)
+            }))
+            .collect();
+        let edges = *offsets.last().unwrap() as usize;
+        Tags {
+            edge_tags: BitVec::repeat(true, edges),
+            offsets,
+            pixels: BitVec::repeat(true, scene.pixel_count()),
+            tagged_edges: edges,
+            small_polygons: 0,
+            intersection_lines: 0,
+        }
+    }
+
+    /// Whether edge `edge` of `poly` is tagged.
+    pub fn edge(&self, poly: &ScreenPolygon, edge: usize) -> bool {
+        self.edge_tags[self.offsets[poly.id as usize] as usize + edge]
+    }
+
+    /// Whether any edge of `poly` is tagged.
+    pub fn any_edge(&self, poly: &ScreenPolygon) -> bool {
+        let p = poly.id as usize;
+        self.edge_tags[self.offsets[p] as usize..self.offsets[p + 1] as usize].any()
+    }
+
+    /// Number of tagged pixels.
+    pub fn tagged_pixels(&self) -> usize {
+        self.pixels.count_ones()
+    }
+
+    /// Bytes held by the bitmaps.
+    pub fn bytes(&self) -> usize {
+        std::mem::size_of_val(self.pixels.as_raw_slice())
+            + std::mem::size_of_val(self.edge_tags.as_raw_slice())
+            + self.offsets.len() * 4
+    }
+}
+
+/// Marks every pixel whose footprint `[cx − r, cx + r] × [cy − r, cy + r]` meets the segment
+/// `a–b` (conservatively: the footprint test uses closed intervals, so an edge exactly on the
+/// footprint boundary tags the pixel).
+pub fn mark_segment(pixels: &mut BitVec, width: u32, height: u32, a: DVec2, b: DVec2, r: f64) {
+    let raw = pixels.as_raw_mut_slice();
+    let bits = usize::BITS as usize;
+    segment_footprint_pixels(width, height, a, b, r, |idx| {
+        raw[idx / bits] |= 1usize << (idx % bits);
+    });
+}
+
+/// Calls `f` with the row-major index of every pixel of a `width × height` image whose
+/// footprint of radius `r` meets the segment `a–b` (closed intervals), row by row.
+pub fn segment_footprint_pixels(
+    width: u32,
+    height: u32,
+    a: DVec2,
+    b: DVec2,
+    r: f64,
+    mut f: impl FnMut(usize),
+) {
+    let (w, h) = (width as i64, height as i64);
+    // Pixel j's footprint spans y in [j + 0.5 - r, j + 0.5 + r].
+    let j0 = ((a.y.min(b.y) - r - 0.5).ceil() as i64).max(0);
+    let j1 = ((a.y.max(b.y) + r - 0.5).floor() as i64).min(h - 1);
+    for j in j0..=j1 {
+        let cy = j as f64 + 0.5;
+        // The part of the segment inside the footprint's y-range.
+        let (t0, t1) = segment_y_range(a, b, cy - r, cy + r);
+        if t0 > t1 {
+            continue;
+        }
+        let xa = a.x + (b.x - a.x) * t0;
+        let xb = a.x + (b.x - a.x) * t1;
+        let i0 = ((xa.min(xb) - r - 0.5).ceil() as i64).max(0);
+        let i1 = ((xa.max(xb) + r - 0.5).floor() as i64).min(w - 1);
+        for i in i0..=i1 {
+            f((j * w + i) as usize);
+        }
+    }
+}
+
+/// Side of the square screen tiles that bin polygons for the intersection search, pixels.
+const TILE: f64 = 16.0;
+
+/// Tags the pixels along every line where two overlapping polygons' depth planes cross inside
+/// their common region; returns the number of such lines.
+fn mark_intersections(scene: &ScreenScene, pixels: &mut BitVec, radius: f64) -> usize {
+    let tiles_x = (scene.width as f64 / TILE).ceil().max(1.0) as usize;
+    let tiles_y = (scene.height as f64 / TILE).ceil().max(1.0) as usize;
+    let bounds: Vec<(DVec2, DVec2)> = scene.polygons.iter().map(|p| p.bounds()).collect();
+    let z_range = |p: &ScreenPolygon| {
+        p.vertices
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v.z), hi.max(v.z))
+            })
+    };
+    let ranges: Vec<(f64, f64)> = scene.polygons.iter().map(z_range).collect();
+    let tile_of = |v: f64, n: usize| ((v / TILE).floor().max(0.0) as usize).min(n - 1);
+    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); tiles_x * tiles_y];
+    for (k, (lo, hi)) in bounds.iter().enumerate() {
+        if hi.x < 0.0 || hi.y < 0.0 || lo.x > scene.width as f64 || lo.y > scene.height as f64 {
+            continue;
+        }
+        for ty in tile_of(lo.y, tiles_y)..=tile_of(hi.y, tiles_y) {
+            for tx in tile_of(lo.x, tiles_x)..=tile_of(hi.x, tiles_x) {
+                bins[ty * tiles_x + tx].push(k as u32);
+            }
+        }
+    }
+    let mut lines = 0;
+    let mut a_pts = Vec::new();
+    let mut b_pts = Vec::new();
+    for (t, bin) in bins.iter().enumerate() {
+        let (tx, ty) = (t % tiles_x, t / tiles_x);
+        for (n, &i) in bin.iter().enumerate() {
+            for &j in &bin[n + 1..] {
+                let (i, j) = (i as usize, j as usize);
+                let (lo_i, hi_i) = bounds[i];
+                let (lo_j, hi_j) = bounds[j];
+                let lo = lo_i.max(lo_j);
+                let hi = hi_i.min(hi_j);
+                // Overlapping boxes and depth ranges; count the pair in the first tile only.
+                if lo.x >= hi.x || lo.y >= hi.y {
+                    continue;
+                }
+                if ranges[i].1 < ranges[j].0 || ranges[j].1 < ranges[i].0 {
+                    continue;
+                }
+                if tile_of(lo.x, tiles_x) != tx || tile_of(lo.y, tiles_y) != ty {
+                    continue;
+                }
+                let (pi, pj) = (&scene.polygons[i], &scene.polygons[j]);
+                a_pts.clear();
+                a_pts.extend(pi.points());
+                b_pts.clear();
+                b_pts.extend(pj.points());
+                let common = super::clip::intersect(&a_pts, &b_pts);
+                if super::clip::signed_area(&common) <= 1e-12 {
+                    continue;
+                }
+                let diff = super::Plane {
+                    a: pi.depth.a - pj.depth.a,
+                    b: pi.depth.b - pj.depth.b,
+                    c: pi.depth.c - pj.depth.c,
+                };
+                let (mut neg, mut pos) = (false, false);
+                for p in &common {
+                    let d = diff.at(p.x, p.y);
+                    neg |= d < 0.0;
+                    pos |= d > 0.0;
+                }
+                if !(neg && pos) {
+                    continue;
+                }
+                // The crossing line diff = 0, clipped to the common region.
+                let line = super::clip::HalfPlane {
+                    normal: DVec2::new(diff.a, diff.b),
+                    offset: -diff.c,
+                };
+                let on_line: Vec<DVec2> = super::clip::clip_to_half_plane(&common, line)
+                    .into_iter()
+                    .filter(|p| diff.at(p.x, p.y).abs() <= 1e-9 * (1.0 + diff.c.abs()))
+                    .collect();
+                if let (Some(&a), Some(&b)) = (on_line.first(), on_line.last()) {
+                    mark_segment(pixels, scene.width, scene.height, a, b, radius);
+                    lines += 1;
+                }
+            }
+        }
+    }
+    lines
+}
+
+/// The parameter range `[t0, t1]` of `a + t(b − a)`, `t ∈ [0, 1]`, with `y0 ≤ y ≤ y1`.
+fn segment_y_range(a: DVec2, b: DVec2, y0: f64, y1: f64) -> (f64, f64) {
+    let dy = b.y - a.y;
+    if dy == 0.0 {
+        return if a.y >= y0 && a.y <= y1 {
+            (0.0, 1.0)
+        } else {
+            (1.0, 0.0)
+        };
+    }
+    let ta = (y0 - a.y) / dy;
+    let tb = (y1 - a.y) / dy;
+    (ta.min(tb).max(0.0), ta.max(tb).min(1.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    #[test]
+    fn a_lone_square_tags_its_outline_only() {
+        let mut s = ScreenScene::new(32, 32, Vec3::ZERO);
+        s.push_flat(
+            &crate::geometry::clip::rect(4.25, 4.25, 27.75, 27.75),
+            0.5,
+            Vec3::ONE,
+        );
+        let adj = Adjacency::build(&s);
+        let tags = Tags::build(&s, &adj, 0.5, &TagOptions::DEFAULT);
+        assert_eq!(tags.tagged_edges, 4);
+        // Box footprint: pixel i is tagged when [i, i+1] meets the edge x = 4.25 → i = 4 only.
+        let tagged = |i: usize, j: usize| tags.pixels[j * 32 + i];
+        assert!(tagged(4, 10) && !tagged(3, 10) && !tagged(5, 10));
+        assert!(tagged(27, 10) && !tagged(26, 10));
+        assert!(!tagged(15, 15));
+        // The outline of a 23.5 px square touches 4 rows/columns of 24 pixels, less corners.
+        assert_eq!(tags.tagged_pixels(), 4 * 24 - 4);
+    }
+
+    #[test]
+    fn small_polygons_are_tagged_whole() {
+        let mut s = ScreenScene::new(8, 8, Vec3::ZERO);
+        s.push_flat(
+            &crate::geometry::clip::rect(3.1, 3.1, 3.6, 3.4),
+            0.5,
+            Vec3::ONE,
+        );
+        let adj = Adjacency::build(&s);
+        let tags = Tags::build(&s, &adj, 0.5, &TagOptions::DEFAULT);
+        assert_eq!(tags.small_polygons, 1);
+        assert_eq!(tags.tagged_pixels(), 1);
+    }
+
+    #[test]
+    fn interpenetration_lines_are_tagged() {
+        let mut s = ScreenScene::new(32, 32, Vec3::ZERO);
+        s.push_flat(
+            &crate::geometry::clip::rect(2.0, 2.0, 30.0, 30.0),
+            0.5,
+            Vec3::ONE,
+        );
+        // A second square tilted in depth: z = 0.5 at x = 16.3, so the planes cross there.
+        let id = s
+            .push_flat(
+                &crate::geometry::clip::rect(4.0, 4.0, 28.0, 28.0),
+                0.5,
+                Vec3::X,
+            )
+            .unwrap();
+        let p = &mut s.polygons[id as usize];
+        p.depth = crate::geometry::Plane {
+            a: 0.01,
+            b: 0.0,
+            c: 0.5 - 0.163,
+        };
+        let adj = Adjacency::build(&s);
+        let tags = Tags::build(&s, &adj, 0.5, &TagOptions::DEFAULT);
+        assert_eq!(tags.intersection_lines, 1);
+        assert!(tags.pixels[16 * 32 + 16]);
+        assert!(!tags.pixels[16 * 32 + 10]);
+        let off = TagOptions {
+            intersections: false,
+            ..TagOptions::DEFAULT
+        };
+        assert!(!Tags::build(&s, &adj, 0.5, &off).pixels[16 * 32 + 16]);
+    }
+
+    #[test]
+    fn min_width_of_a_rectangle() {
+        let r = crate::geometry::clip::rect(0.0, 0.0, 5.0, 0.25);
+        assert!((min_width(&r) - 0.25).abs() < 1e-12);
+    }
+}
