@@ -938,3 +938,46 @@ fn crease_mesh_splits_vertices_only_along_creases() {
         arches * rows * patterns::crease::COLUMNS as usize
     );
 }
+
+#[test]
+fn projection_keeps_every_front_polygon_of_every_pattern() {
+    for p in patterns::all() {
+        for size in sizes(p) {
+            let scene = (p.build)(size.0, size.1, 0.37);
+            let screen = prefilter::geometry::project(&scene, size.0, size.1);
+            let s = &screen.stats;
+            let what = format!("{} {size:?}: {s:?}", p.name);
+            assert_eq!(
+                s.input_polygons as usize,
+                scene.meshes.iter().map(Mesh::polygon_count).sum::<usize>()
+            );
+            assert_eq!(
+                (
+                    s.near_clipped,
+                    s.outside_depth_range,
+                    s.degenerate,
+                    s.triangulated
+                ),
+                (0, 0, 0, 0),
+                "{what}"
+            );
+            if p.name.starts_with("rounded-cube") {
+                // A closed solid: about half its polygons face away.
+                assert!(
+                    s.culled > s.input_polygons / 4 && s.culled < 3 * s.input_polygons / 4,
+                    "{what}"
+                );
+            } else {
+                assert_eq!(
+                    s.culled, 0,
+                    "{what}: flat and height-field scenes face the camera"
+                );
+            }
+            assert_eq!(
+                screen.polygons.len() as u64,
+                s.input_polygons - s.culled,
+                "{what}"
+            );
+        }
+    }
+}
