@@ -37,13 +37,19 @@ impl std::str::FromStr for TransferCurve {
             "linear" => TransferCurve::Linear,
             _ => match s.strip_prefix("gamma:").map(str::parse::<f32>) {
                 Some(Ok(g)) => TransferCurve::Gamma(g),
-                _ => return Err(format!("unknown transfer curve `{s}` (expected srgb, linear or gamma:G)")),
+                _ => {
+                    return Err(format!(
+                        "unknown transfer curve `{s}` (expected srgb, linear or gamma:G)"
+                    ));
+                }
             },
         };
         if curve.is_valid() {
             Ok(curve)
         } else {
-            Err(format!("transfer curve `{s}`: gamma must be finite and positive"))
+            Err(format!(
+                "transfer curve `{s}`: gamma must be finite and positive"
+            ))
         }
     }
 }
