@@ -5,6 +5,7 @@
 
 pub mod gltf;
 pub mod patterns;
+pub mod source;
 
 use glam::{Mat4, Vec3};
 

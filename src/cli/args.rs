@@ -1,0 +1,59 @@
+//! Argument types shared by subcommands.
+
+use std::str::FromStr;
+
+/// An image size `WxH`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Size(pub u32, pub u32);
+
+impl FromStr for Size {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let (w, h) = s
+            .split_once(['x', 'X'])
+            .ok_or_else(|| format!("size `{s}` is not WxH (e.g. 512x512)"))?;
+        let parse = |v: &str| {
+            v.trim()
+                .parse::<u32>()
+                .ok()
+                .filter(|&n| n > 0)
+                .ok_or_else(|| format!("size `{s}`: `{v}` is not a positive whole number"))
+        };
+        Ok(Size(parse(w)?, parse(h)?))
+    }
+}
+
+/// Options of the glTF loader that every scene-taking command accepts.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct GltfArgs {
+    /// glTF files: which scene of the file (default: the file's default scene).
+    #[arg(long = "scene", value_name = "N")]
+    pub scene: Option<usize>,
+    /// glTF files: which camera (in node traversal order; default: the first, or a framing
+    /// camera when the file has none).
+    #[arg(long = "camera", value_name = "N")]
+    pub camera: Option<usize>,
+}
+
+impl GltfArgs {
+    /// The loader options.
+    pub fn options(&self) -> prefilter::scene::gltf::LoadOptions {
+        let mut o = prefilter::scene::gltf::LoadOptions::DEFAULT;
+        o.scene = self.scene;
+        o.camera = self.camera;
+        o
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_parse() {
+        assert_eq!("640x480".parse::<Size>(), Ok(Size(640, 480)));
+        assert!("640".parse::<Size>().is_err());
+        assert!("0x10".parse::<Size>().is_err());
+        assert!("ax10".parse::<Size>().is_err());
+    }
+}

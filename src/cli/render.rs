@@ -1,0 +1,87 @@
+//! `prefilter render SCENE`: one image with one method.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use prefilter::filter::Filter;
+use prefilter::geometry::project;
+use prefilter::imaging::encode::{TransferCurve, write_image_with};
+use prefilter::raster::Method;
+use prefilter::scene::source::SceneSource;
+
+use super::args::{GltfArgs, Size};
+
+#[derive(clap::Args, Debug)]
+pub struct RenderArgs {
+    /// A built-in scene name (see `prefilter scenes`) or a .gltf/.glb file.
+    pub scene: String,
+    /// Method, optionally with knobs: point, supersample[/PATTERN], scanline[/N], ...
+    /// (see README, "Methods").
+    #[arg(long, short, default_value = "point")]
+    pub method: String,
+    /// Supersampling grid N×N (shorthand for --method supersample/grid:N).
+    #[arg(long, value_name = "N")]
+    pub samples: Option<u32>,
+    /// Reconstruction filter: box, tent1, tent2, gaussian, mitchell.
+    #[arg(long, short, default_value = "box")]
+    pub filter: Filter,
+    /// Image size WxH (default: the scene's own).
+    #[arg(long)]
+    pub size: Option<Size>,
+    /// Animation time of a built-in scene.
+    #[arg(
+        short = 't',
+        long = "time",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    pub time: f64,
+    /// Output file: .png (8-bit through --transfer) or .exr (linear f32). Default SCENE.png.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Transfer curve for PNG output: srgb, linear or gamma:G.
+    #[arg(long, default_value = "srgb")]
+    pub transfer: TransferCurve,
+    /// Write the render's statistics (times per phase, samples, fragments, bytes) as JSON.
+    #[arg(long, value_name = "FILE")]
+    pub stats: Option<PathBuf>,
+    #[command(flatten)]
+    pub gltf: GltfArgs,
+}
+
+pub fn run(args: RenderArgs) -> Result<(), Box<dyn std::error::Error>> {
+    let source = SceneSource::parse(&args.scene)?;
+    let method: Method = match args.samples {
+        Some(n) if args.method == "supersample" => format!("supersample/grid:{n}").parse()?,
+        Some(_) => return Err("--samples goes with --method supersample".into()),
+        None => args.method.parse()?,
+    };
+    let size = args.size.map(|Size(w, h)| (w, h));
+    let scene = source.load(size, args.time, &args.gltf.options())?;
+    prefilter::raster::check_image_size(scene.width, scene.height)?;
+    let screen = project(&scene, scene.width, scene.height);
+    let start = Instant::now();
+    let rendered = method.render(&screen, args.filter);
+    let elapsed = start.elapsed();
+    let output = args
+        .output
+        .unwrap_or_else(|| PathBuf::from(format!("{}.png", source.name())));
+    write_image_with(&rendered.image, &output, args.transfer)?;
+    if let Some(path) = &args.stats {
+        let json = serde_json::to_string_pretty(&rendered.stats)?;
+        std::fs::write(path, json).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    println!(
+        "{}: {}x{} with {} ({}) in {:.1} ms, {} polygons, {:.1} bytes/pixel -> {}",
+        source.name(),
+        scene.width,
+        scene.height,
+        rendered.stats.method,
+        args.filter,
+        elapsed.as_secs_f64() * 1e3,
+        screen.polygons.len(),
+        rendered.stats.bytes_per_pixel,
+        output.display()
+    );
+    Ok(())
+}
