@@ -90,6 +90,11 @@ impl MaskCoverage {
         })
     }
 
+    /// Radius of the footprint the samples cover, pixels.
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+
     /// `B`.
     pub fn bits(&self) -> usize {
         self.cols * self.rows

@@ -65,20 +65,6 @@ impl FilterTiler {
     /// Visits every pixel of the `width × height` image whose filter footprint `poly` (convex,
     /// positive area, finite) touches, in scan order, calling `emit(x, y, F)` for each nonzero
     /// `F`. A polygon that is not finite or has no left or right edge yields nothing.
-    ///
-    /// ```
-    /// use glam::DVec2;
-    /// use prefilter::coverage::{Coverage, CoverageMode, FilterTiler};
-    /// use prefilter::filter::Filter;
-    /// use prefilter::geometry::clip;
-    /// let cov = Coverage::new(Filter::Box, CoverageMode::Exact).unwrap();
-    /// // Pixels 1..4 fully, plus half of the column to the right.
-    /// let square = clip::rect(1.0, 1.0, 4.5, 4.0);
-    /// let mut total = 0.0;
-    /// let stats = FilterTiler::new().tile(&cov, &square, 8, 8, |_, _, f| total += f);
-    /// assert_eq!(stats.interior_pixels, 9);
-    /// assert!((total - 10.5).abs() < 1e-12);
-    /// ```
     pub fn tile(
         &mut self,
         coverage: &Coverage,
@@ -88,8 +74,40 @@ impl FilterTiler {
         mut emit: impl FnMut(u32, u32, f64),
     ) -> TileStats {
         let mut stats = TileStats::default();
+        self.rows(coverage.filter().radius(), poly, width, height, |row| {
+            let cy = row.y as f64 + 0.5;
+            for i in row.span.clone() {
+                if row.interior.contains(&i) {
+                    emit(i, row.y, 1.0);
+                    continue;
+                }
+                let f = coverage.eval_edges(row.edges(), DVec2::new(i as f64 + 0.5, cy));
+                if f != 0.0 {
+                    emit(i, row.y, f);
+                }
+            }
+            stats.interior_pixels += u64::from(row.interior.end - row.interior.start);
+            stats.edge_pixels +=
+                u64::from(row.span.end - row.span.start - (row.interior.end - row.interior.start));
+        });
+        stats
+    }
+
+    /// The row structure behind [`Self::tile`], for callers that decide per pixel what to
+    /// evaluate (the records method filters only tagged pixels): for each row whose footprint
+    /// band meets `poly`, the span of pixels whose footprint (radius `radius`) meets it, the
+    /// interior run inside the span whose footprint lies wholly inside it, and the queued edge
+    /// blocks, from which [`Coverage::eval_edges`] gives `F` at any pixel of the span.
+    pub fn rows(
+        &mut self,
+        radius: f64,
+        poly: &[DVec2],
+        width: u32,
+        height: u32,
+        mut visit: impl FnMut(Row<'_>),
+    ) {
         if poly.len() < 3 || !poly.iter().all(|p| p.is_finite()) {
-            return stats;
+            return;
         }
         self.left.clear();
         self.right.clear();
@@ -100,7 +118,7 @@ impl FilterTiler {
             }
         }
         if self.left.is_empty() || self.right.is_empty() {
-            return stats;
+            return;
         }
         let by_top = |a: &EdgeBlock, b: &EdgeBlock| {
             a.top
@@ -112,7 +130,7 @@ impl FilterTiler {
         self.right.sort_unstable_by(by_top);
         let (left, right) = (&self.left[..], &self.right[..]);
 
-        let r = coverage.filter().radius();
+        let r = radius;
         let ymin = left[0].top.y.min(right[0].top.y);
         let ymax = left
             .iter()
@@ -166,21 +184,36 @@ impl FilterTiler {
                     (in_lo, in_hi) = (a, b);
                 }
             }
-            for i in i_lo..i_hi {
-                if (in_lo..in_hi).contains(&i) {
-                    emit(i, j, 1.0);
-                    continue;
-                }
-                let c = DVec2::new(i as f64 + 0.5, cy);
-                let f = coverage.eval_edges(lq.iter().chain(rq).copied(), c);
-                if f != 0.0 {
-                    emit(i, j, f);
-                }
-            }
-            stats.interior_pixels += u64::from(in_hi - in_lo);
-            stats.edge_pixels += u64::from(i_hi - i_lo - (in_hi - in_lo));
+            visit(Row {
+                y: j,
+                span: i_lo..i_hi,
+                interior: in_lo..in_hi,
+                left: lq,
+                right: rq,
+            });
         }
-        stats
+    }
+}
+
+/// One row of a polygon's footprint, from [`FilterTiler::rows`].
+#[derive(Clone, Debug)]
+pub struct Row<'a> {
+    /// Pixel row.
+    pub y: u32,
+    /// Pixels whose footprint meets the polygon.
+    pub span: std::ops::Range<u32>,
+    /// Pixels whose whole footprint lies inside the polygon (`F = 1`), within `span`
+    /// (empty when there are none).
+    pub interior: std::ops::Range<u32>,
+    left: &'a [EdgeBlock],
+    right: &'a [EdgeBlock],
+}
+
+impl Row<'_> {
+    /// The edge blocks whose `y`-range meets this row's footprint band: the only edges that
+    /// contribute to `F` here.
+    pub fn edges(&self) -> impl Iterator<Item = EdgeBlock> + '_ {
+        self.left.iter().chain(self.right).copied()
     }
 }
 

@@ -4,6 +4,8 @@
 
 pub mod edges;
 pub mod point;
+pub mod priority;
+pub mod records;
 pub mod reference;
 pub mod scanline;
 pub mod spec;
@@ -147,6 +149,11 @@ pub enum Method {
     /// The single-pass scanning algorithm: exact visible segments on sub-scanlines, each
     /// splatted with equation (5).
     Scanline(scanline::ScanlineOptions),
+    /// The coverage-record z-buffer: a z-buffer at untagged pixels, K-nearest fragment
+    /// records with sub-sample masks at tagged ones, resolved after drawing.
+    Records(records::RecordsOptions),
+    /// Depth priority: back to front, filtered coverage as alpha.
+    Priority(priority::PriorityOptions),
     /// Ground truth: exact where layered, a dense stratified supersampler elsewhere.
     Reference(reference::ReferenceOptions),
 }
@@ -158,6 +165,8 @@ impl Method {
             Method::Supersample(o) => o,
             Method::Scanline(o) => o,
             Method::Reference(o) => o,
+            Method::Records(o) => o,
+            Method::Priority(o) => o,
         }
     }
 

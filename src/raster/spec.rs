@@ -9,6 +9,8 @@
 use std::str::FromStr;
 
 use super::Method;
+use super::priority::PriorityOptions;
+use super::records::RecordsOptions;
 use super::reference::ReferenceOptions;
 use super::scanline::ScanlineOptions;
 use super::supersample::{DownFilter, SamplePattern, SupersampleOptions};
@@ -22,7 +24,23 @@ pub struct SpecError {
 }
 
 /// The method names, for help texts.
-pub const METHOD_NAMES: &str = "point, supersample, scanline, reference";
+pub const METHOD_NAMES: &str = "point, supersample, records, priority, scanline, reference";
+
+/// `on`/`off` (also `true`/`false`).
+fn parse_switch(spec: &str, key: &str, v: &str) -> Result<bool, SpecError> {
+    match v {
+        "on" | "true" => Ok(true),
+        "off" | "false" => Ok(false),
+        _ => Err(SpecError {
+            spec: spec.to_string(),
+            reason: format!("{key}: expected on or off, not `{v}`"),
+        }),
+    }
+}
+
+fn switch(on: bool) -> &'static str {
+    if on { "on" } else { "off" }
+}
 
 fn parse_value<T: FromStr>(spec: &str, key: &str, v: &str) -> Result<T, SpecError>
 where
@@ -96,6 +114,49 @@ impl FromStr for Method {
                 }
                 Ok(Method::Scanline(o))
             }
+            "records" => {
+                let mut o = RecordsOptions::DEFAULT;
+                for (k, v) in options {
+                    match k {
+                        Some("k") => {
+                            o.k = parse_value(spec, "k", v)?;
+                            if o.k == 0 || o.k > 255 {
+                                return Err(err("k must be between 1 and 255".into()));
+                            }
+                        }
+                        Some("mask") => {
+                            o.mask_bits = parse_value(spec, "mask", v)?;
+                            crate::coverage::MaskCoverage::new(
+                                crate::filter::Filter::Box,
+                                o.mask_bits,
+                            )
+                            .map_err(|e| err(e.to_string()))?;
+                        }
+                        Some("depth") => o.depth = parse_value(spec, "depth", v)?,
+                        Some("coverage") => o.coverage = parse_value(spec, "coverage", v)?,
+                        Some("tagging") => o.tagging = parse_switch(spec, "tagging", v)?,
+                        Some("small") => o.tags.small_area = parse_value(spec, "small", v)?,
+                        Some("thin") => o.tags.thin_width = parse_value(spec, "thin", v)?,
+                        Some("intersections") => {
+                            o.tags.intersections = parse_switch(spec, "intersections", v)?
+                        }
+                        _ => return Err(unknown(k, v)),
+                    }
+                }
+                Ok(Method::Records(o))
+            }
+            "priority" => {
+                let mut o = PriorityOptions::DEFAULT;
+                for (k, v) in options {
+                    match (k, v) {
+                        (None, "adjacency") => o.adjacency = true,
+                        (Some("adjacency"), _) => o.adjacency = parse_switch(spec, "adjacency", v)?,
+                        (Some("coverage"), _) => o.coverage = parse_value(spec, "coverage", v)?,
+                        _ => return Err(unknown(k, v)),
+                    }
+                }
+                Ok(Method::Priority(o))
+            }
             "reference" => {
                 let mut o = ReferenceOptions::DEFAULT;
                 for (k, v) in options {
@@ -124,6 +185,22 @@ impl Method {
             Method::Point => "point".into(),
             Method::Supersample(o) => format!("supersample/{}/weights={}", o.pattern, o.weights),
             Method::Scanline(o) => format!("scanline/{}", o.subscanlines),
+            Method::Records(o) => format!(
+                "records/k={}/mask={}/depth={}/coverage={}/tagging={}/small={}/thin={}/intersections={}",
+                o.k,
+                o.mask_bits,
+                o.depth,
+                o.coverage,
+                switch(o.tagging),
+                o.tags.small_area,
+                o.tags.thin_width,
+                switch(o.tags.intersections)
+            ),
+            Method::Priority(o) => format!(
+                "priority/adjacency={}/coverage={}",
+                switch(o.adjacency),
+                o.coverage
+            ),
             Method::Reference(o) => format!(
                 "reference/mode={}/samples={}/replicas={}",
                 o.mode, o.samples_per_pixel, o.replicas
@@ -148,6 +225,10 @@ mod tests {
             "scanline/64",
             "reference",
             "reference/exact/samples=256",
+            "records",
+            "records/k=2/mask=64/depth=center/coverage=table:64:4/tagging=off",
+            "priority",
+            "priority/adjacency",
         ] {
             let m: Method = s.parse().unwrap();
             assert_eq!(m.spec().parse::<Method>().unwrap(), m, "{s}");

@@ -1,0 +1,159 @@
+//! Depth priority (DESIGN §7, "priority"): polygons sorted back to front and each composited
+//! over what is already there with its filtered coverage `F` as alpha, `c ← F·c_p + (1 − F)·c`
+//! — the depth-priority class of hidden-surface algorithms the paper discusses, with Crow's
+//! filtering tiler (Fig. 12) giving `F`.
+//!
+//! Sort key: the polygon's farthest vertex depth, farthest first (Newell–Newell–Sancha's
+//! initial order, without their overlap tests), ties by polygon id.
+//!
+//! Where it is wrong, by construction:
+//! - **seams** where polygons share an edge: two halves of coverage ½ composite to ¾, not 1,
+//!   so the background leaks along every shared edge;
+//! - **interpenetration**: one order per polygon cannot show two surfaces that cross;
+//! - **cyclic overlap**: no back-to-front order exists.
+//!
+//! With `adjacency` (Crow's use of the adjacent-polygon list for creases), each polygon is
+//! filtered only in the footprints of its own tagged edges; elsewhere its centre samples are
+//! point-sampled with the watertight fill rule, which removes the seams along untagged shared
+//! edges.
+
+use bitvec::vec::BitVec;
+use glam::DVec2;
+
+use super::edges::{SampleLattice, walk};
+use super::{RenderStats, Rendered, Renderer};
+use crate::coverage::tiler::FilterTiler;
+use crate::coverage::{Coverage, CoverageMode};
+use crate::filter::Filter;
+use crate::geometry::ScreenScene;
+use crate::geometry::adjacency::Adjacency;
+use crate::geometry::tagging::{TagOptions, Tags, segment_footprint_pixels};
+use crate::imaging::LinearImage;
+
+/// Options of the depth-priority method.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PriorityOptions {
+    /// Filter only tagged edges; point-sample the rest. Default false.
+    pub adjacency: bool,
+    /// Evaluator of `F`. Default exact.
+    pub coverage: CoverageMode,
+}
+
+impl PriorityOptions {
+    /// The documented defaults.
+    pub const DEFAULT: PriorityOptions = PriorityOptions {
+        adjacency: false,
+        coverage: CoverageMode::Exact,
+    };
+}
+
+impl Default for PriorityOptions {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// Back-to-front order: farthest vertex depth first, ties by polygon id.
+pub fn back_to_front(scene: &ScreenScene) -> Vec<usize> {
+    let far: Vec<f64> = scene
+        .polygons
+        .iter()
+        .map(|p| p.vertices.iter().map(|v| v.z).fold(f64::MIN, f64::max))
+        .collect();
+    let mut order: Vec<usize> = (0..scene.polygons.len()).collect();
+    order.sort_by(|&a, &b| {
+        far[b]
+            .total_cmp(&far[a])
+            .then(scene.polygons[a].id.cmp(&scene.polygons[b].id))
+    });
+    order
+}
+
+impl Renderer for PriorityOptions {
+    fn label(&self) -> String {
+        format!(
+            "priority{} coverage={}",
+            if self.adjacency { " adjacency" } else { "" },
+            self.coverage
+        )
+    }
+
+    fn render(&self, scene: &ScreenScene, filter: Filter) -> Rendered {
+        let mut stats = RenderStats::named(self.label());
+        let coverage = Coverage::new(filter, self.coverage).expect("validated coverage mode");
+        let (w, h) = (scene.width, scene.height);
+        let r = filter.radius();
+        let tags = self.adjacency.then(|| {
+            stats.time("tag", || {
+                Tags::build(scene, &Adjacency::build(scene), r, &TagOptions::DEFAULT)
+            })
+        });
+        let order = stats.time("sort", || back_to_front(scene));
+        let mut image = LinearImage::filled(w, h, scene.background);
+        let mut tiler = FilterTiler::new();
+        let lattice = SampleLattice::pixel_centres(w, h);
+        let mut own: BitVec = BitVec::repeat(false, scene.pixel_count());
+        let mut marked: Vec<(DVec2, DVec2)> = Vec::new();
+        let mut fragments = 0u64;
+        let mut samples = 0u64;
+        stats.time("draw", || {
+            for &k in &order {
+                let poly = &scene.polygons[k];
+                let points = poly.point_vec();
+                let Some(tags) = &tags else {
+                    tiler.tile(&coverage, &points, w, h, |i, j, f| {
+                        let c = DVec2::new(i as f64 + 0.5, j as f64 + 0.5);
+                        let px = &mut image.pixels[j as usize * w as usize + i as usize];
+                        *px = poly.color.at(c.x, c.y) * f as f32 + *px * (1.0 - f as f32);
+                        fragments += 1;
+                    });
+                    continue;
+                };
+                // Pixels whose footprint this polygon's own tagged edges enter are filtered.
+                marked.clear();
+                let n = points.len();
+                for e in 0..n {
+                    if tags.edge(poly, e) {
+                        let (a, b) = (points[e], points[(e + 1) % n]);
+                        segment_footprint_pixels(w, h, a, b, r, |k| own.set(k, true));
+                        marked.push((a, b));
+                    }
+                }
+                walk(poly, &lattice, |span| {
+                    for i in span.start..span.end {
+                        let k = span.row as usize * w as usize + i as usize;
+                        if !own[k] {
+                            image.pixels[k] = poly.color.at(lattice.x(i), span.y);
+                            samples += 1;
+                        }
+                    }
+                });
+                if !marked.is_empty() {
+                    tiler.tile(&coverage, &points, w, h, |i, j, f| {
+                        let k = j as usize * w as usize + i as usize;
+                        if own[k] {
+                            let c = DVec2::new(i as f64 + 0.5, j as f64 + 0.5);
+                            let px = &mut image.pixels[k];
+                            *px = poly.color.at(c.x, c.y) * f as f32 + *px * (1.0 - f as f32);
+                            fragments += 1;
+                        }
+                    });
+                    // Clear this polygon's marks for the next one, in time proportional to its
+                    // edges rather than the image.
+                    for &(a, b) in &marked {
+                        segment_footprint_pixels(w, h, a, b, r, |k| own.set(k, false));
+                    }
+                }
+            }
+        });
+        stats.fragments = fragments;
+        stats.samples = samples;
+        stats.set_bytes(
+            image.bytes()
+                + tags.as_ref().map_or(0, Tags::bytes)
+                + std::mem::size_of_val(own.as_raw_slice()),
+            scene.pixel_count(),
+        );
+        Rendered { image, stats }
+    }
+}

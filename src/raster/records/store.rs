@@ -1,0 +1,303 @@
+//! The sparse coverage-record store (DESIGN §7, "Store"): one record per tagged pixel, each
+//! keeping its `K` nearest fragments exactly and folding the rest into one tail aggregate.
+//!
+//! Memory follows the scene: records exist only at tagged pixels (addressed by the rank of
+//! the pixel's bit in the tag bitmap, so there is no `W × H` index), and each record gets
+//! exactly `min(count, K)` fragment slots, where `count` is the number of visible candidates
+//! measured in a counting pass before drawing. Only records that really overflow get a tail.
+//!
+//! Order independence: the cull depth of a record (the least far depth of any fragment that
+//! covers the whole footprint) is computed in its own pass first, so whether a fragment is
+//! hidden is known before anything is stored. Then the kept set is "the K nearest visible
+//! fragments" and the tail "every other visible fragment" — both functions of the set of
+//! fragments alone — and the tail's sums are integers (fixed point), so the final state is
+//! the same for every order of the input polygons.
+
+use bitvec::vec::BitVec;
+use glam::Vec3;
+
+use super::fragment::{FixedSum, Fragment};
+
+/// Index of a record (the rank of its pixel among the tagged pixels).
+pub type RecordId = u32;
+
+/// No tail for this record.
+const NO_TAIL: u32 = u32::MAX;
+
+/// The aggregate of a record's fragments beyond its `K` nearest.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Tail {
+    /// Σ F·colour, fixed point per channel.
+    pub weighted_color: [FixedSum; 3],
+    /// Σ F, fixed point.
+    pub coverage: FixedSum,
+    /// Least centre depth of the folded fragments.
+    pub nearest: f32,
+    /// Number of fragments folded.
+    pub count: u32,
+}
+
+/// Maps tagged pixels to dense record ids by bit rank.
+#[derive(Clone, Debug)]
+pub struct PixelRank {
+    /// Tagged pixels before each 64-pixel block.
+    before: Vec<u32>,
+    words: Vec<u64>,
+}
+
+impl PixelRank {
+    /// Ranks the set bits of a pixel bitmap.
+    pub fn new(tags: &BitVec) -> Self {
+        let len = tags.len();
+        let mut words = vec![0u64; len.div_ceil(64)];
+        for (w, chunk) in words.iter_mut().zip(tags.chunks(64)) {
+            for (b, bit) in chunk.iter().by_vals().enumerate() {
+                *w |= u64::from(bit) << b;
+            }
+        }
+        let mut before = Vec::with_capacity(words.len() + 1);
+        let mut acc = 0u32;
+        for w in &words {
+            before.push(acc);
+            acc += w.count_ones();
+        }
+        before.push(acc);
+        Self { before, words }
+    }
+
+    /// Number of tagged pixels.
+    pub fn count(&self) -> usize {
+        *self.before.last().unwrap_or(&0) as usize
+    }
+
+    /// The record of pixel `index`, if it is tagged.
+    #[inline]
+    pub fn record(&self, index: usize) -> Option<RecordId> {
+        let word = self.words[index / 64];
+        let bit = index % 64;
+        if word >> bit & 1 == 0 {
+            return None;
+        }
+        Some(self.before[index / 64] + (word & ((1u64 << bit) - 1)).count_ones())
+    }
+
+    /// Whether pixel `index` is tagged.
+    #[inline]
+    pub fn is_tagged(&self, index: usize) -> bool {
+        self.words[index / 64] >> (index % 64) & 1 == 1
+    }
+
+    /// The tagged pixel indices in ascending order (record id order).
+    pub fn pixels(&self) -> impl Iterator<Item = usize> + '_ {
+        self.words.iter().enumerate().flat_map(|(k, &w)| {
+            let mut w = w;
+            std::iter::from_fn(move || {
+                (w != 0).then(|| {
+                    let b = w.trailing_zeros() as usize;
+                    w &= w - 1;
+                    k * 64 + b
+                })
+            })
+        })
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        std::mem::size_of_val(self.before.as_slice()) + std::mem::size_of_val(self.words.as_slice())
+    }
+}
+
+/// Per-record state sized by the cull and count passes, then filled by the draw pass.
+#[derive(Clone, Debug)]
+pub struct RecordStore {
+    /// Mask words per fragment.
+    mask_words: usize,
+    /// Least far-depth of a fragment covering the whole footprint (`+∞` when none).
+    cull_depth: Vec<f32>,
+    /// Slot range of record `r`: `start[r]..start[r + 1]`.
+    start: Vec<u32>,
+    /// Slots used.
+    len: Vec<u8>,
+    fragments: Vec<Fragment>,
+    masks: Vec<u64>,
+    /// Tail index per record, or `NO_TAIL`.
+    tail_of: Vec<u32>,
+    tails: Vec<Tail>,
+    /// OR of the folded fragments' masks, `mask_words` per tail.
+    tail_masks: Vec<u64>,
+    /// Fragments folded into tails.
+    pub tail_folds: u64,
+}
+
+impl RecordStore {
+    /// Cull depths for `records` records, all `+∞`; slots come with [`Self::allocate`].
+    pub fn new(records: usize, mask_words: usize) -> Self {
+        Self {
+            mask_words,
+            cull_depth: vec![f32::INFINITY; records],
+            start: Vec::new(),
+            len: Vec::new(),
+            fragments: Vec::new(),
+            masks: Vec::new(),
+            tail_of: Vec::new(),
+            tails: Vec::new(),
+            tail_masks: Vec::new(),
+            tail_folds: 0,
+        }
+    }
+
+    /// Number of records.
+    pub fn records(&self) -> usize {
+        self.cull_depth.len()
+    }
+
+    /// Cull pass: a fragment covering the whole footprint of `r` whose depth over the
+    /// footprint is at most `far` hides everything entirely beyond `far`.
+    #[inline]
+    pub fn offer_cull(&mut self, r: RecordId, far: f32) {
+        let c = &mut self.cull_depth[r as usize];
+        *c = c.min(far);
+    }
+
+    /// Whether a fragment whose nearest depth over the footprint is `near` is hidden.
+    #[inline]
+    pub fn is_hidden(&self, r: RecordId, near: f32) -> bool {
+        near > self.cull_depth[r as usize]
+    }
+
+    /// Allocates slots from the counts of visible candidates per record (count pass),
+    /// capped at `k`; records whose count exceeds `k` get a tail.
+    pub fn allocate(&mut self, counts: &[u32], k: usize) {
+        debug_assert_eq!(counts.len(), self.records());
+        self.start = Vec::with_capacity(counts.len() + 1);
+        let mut acc = 0u32;
+        self.tail_of = vec![NO_TAIL; counts.len()];
+        for (r, &c) in counts.iter().enumerate() {
+            self.start.push(acc);
+            acc += c.min(k as u32);
+            if c as usize > k {
+                self.tail_of[r] = self.tails.len() as u32;
+                self.tails.push(Tail {
+                    nearest: f32::INFINITY,
+                    ..Tail::default()
+                });
+            }
+        }
+        self.start.push(acc);
+        self.tail_masks = vec![0; self.tails.len() * self.mask_words];
+        self.len = vec![0; counts.len()];
+        self.fragments = vec![Fragment::default(); acc as usize];
+        self.masks = vec![0; acc as usize * self.mask_words];
+    }
+
+    /// Draw pass: adds a visible fragment to record `r`. The kept slots stay sorted by
+    /// [`Fragment::order`]; when they are full, the farther of the farthest kept fragment and
+    /// the new one is folded into the tail.
+    pub fn insert(&mut self, r: RecordId, frag: Fragment, mask: &[u64]) {
+        let r = r as usize;
+        let start = self.start[r] as usize;
+        let cap = self.start[r + 1] as usize - start;
+        let len = self.len[r] as usize;
+        let w = self.mask_words;
+        let last = start + cap.saturating_sub(1);
+        if len == cap {
+            if cap == 0 || self.fragments[last].order() <= frag.order() {
+                self.fold(r, &frag, mask);
+                return;
+            }
+            // Evict the farthest kept fragment to the tail to make room.
+            let evicted = self.fragments[last];
+            let evicted_mask = self.masks[last * w..(last + 1) * w].to_vec();
+            self.fold(r, &evicted, &evicted_mask);
+            self.len[r] -= 1;
+        }
+        let len = self.len[r] as usize;
+        let mut pos = len;
+        while pos > 0 && self.fragments[start + pos - 1].order() > frag.order() {
+            self.fragments[start + pos] = self.fragments[start + pos - 1];
+            self.masks
+                .copy_within((start + pos - 1) * w..(start + pos) * w, (start + pos) * w);
+            pos -= 1;
+        }
+        self.fragments[start + pos] = frag;
+        self.masks[(start + pos) * w..(start + pos + 1) * w].copy_from_slice(mask);
+        self.len[r] += 1;
+    }
+
+    fn fold(&mut self, r: usize, frag: &Fragment, mask: &[u64]) {
+        let t = self.tail_of[r];
+        assert!(t != NO_TAIL, "record {r} overflowed its counted capacity");
+        let w = self.mask_words;
+        let tail = &mut self.tails[t as usize];
+        let f = f64::from(frag.coverage);
+        for c in 0..3 {
+            tail.weighted_color[c].add(f * f64::from(frag.color[c]));
+        }
+        tail.coverage.add(f);
+        tail.nearest = tail.nearest.min(frag.depth);
+        tail.count += 1;
+        for (dst, src) in self.tail_masks[t as usize * w..(t as usize + 1) * w]
+            .iter_mut()
+            .zip(mask)
+        {
+            *dst |= src;
+        }
+        self.tail_folds += 1;
+    }
+
+    /// The kept fragments of record `r`, nearest first, with their masks.
+    pub fn fragments(&self, r: RecordId) -> (&[Fragment], &[u64]) {
+        let r = r as usize;
+        let start = self.start[r] as usize;
+        let len = self.len[r] as usize;
+        (
+            &self.fragments[start..start + len],
+            &self.masks[start * self.mask_words..(start + len) * self.mask_words],
+        )
+    }
+
+    /// The tail of record `r` and the union of its fragments' masks, if it overflowed.
+    pub fn tail(&self, r: RecordId) -> Option<(&Tail, &[u64])> {
+        let t = self.tail_of[r as usize] as usize;
+        let w = self.mask_words;
+        (t != NO_TAIL as usize).then(|| (&self.tails[t], &self.tail_masks[t * w..(t + 1) * w]))
+    }
+
+    /// Records that overflowed `K`.
+    pub fn overflows(&self) -> u64 {
+        self.tails.len() as u64
+    }
+
+    /// Fragments stored in kept slots.
+    pub fn stored(&self) -> u64 {
+        self.len.iter().map(|&l| u64::from(l)).sum()
+    }
+
+    /// Bytes held by the store.
+    pub fn bytes(&self) -> usize {
+        use std::mem::size_of_val;
+        size_of_val(self.cull_depth.as_slice())
+            + size_of_val(self.start.as_slice())
+            + size_of_val(self.len.as_slice())
+            + size_of_val(self.fragments.as_slice())
+            + size_of_val(self.masks.as_slice())
+            + size_of_val(self.tail_of.as_slice())
+            + size_of_val(self.tails.as_slice())
+            + size_of_val(self.tail_masks.as_slice())
+    }
+}
+
+impl Tail {
+    /// Mean colour of the folded fragments (coverage-weighted).
+    pub fn color(&self) -> Vec3 {
+        let f = self.coverage.value();
+        if f == 0.0 {
+            return Vec3::ZERO;
+        }
+        Vec3::new(
+            (self.weighted_color[0].value() / f) as f32,
+            (self.weighted_color[1].value() / f) as f32,
+            (self.weighted_color[2].value() / f) as f32,
+        )
+    }
+}
