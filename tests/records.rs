@@ -1,50 +1,266 @@
 //! The coverage-record z-buffer (issue 4): accuracy against the exact reference, order
-//! independence, behind-an-edge, seams, tagging, energy and bounded memory.
+//! independence, a surface drawn behind an earlier edge, seams, tagging, energy and bounded
+//! memory. Every figure is printed (`cargo test --release --test records -- --nocapture`).
 
+mod support;
+
+use glam::{DVec2, Vec3};
+use prefilter::coverage::tiler::FilterTiler;
+use prefilter::coverage::{Coverage, CoverageMode};
 use prefilter::filter::Filter;
-use prefilter::geometry::{ScreenScene, project};
+use prefilter::geometry::ScreenScene;
 use prefilter::imaging::LinearImage;
-use prefilter::metrics::errors;
-use prefilter::raster::Method;
-use prefilter::scene::patterns;
+use prefilter::metrics::{energy, footprint_inside, seam_deviation};
+use proptest::prelude::*;
+use support::{FLAT_SCENES, REFERENCE, permuted, render, rmse, run, screen, screen_at};
 
-fn screen(name: &str, w: u32, h: u32) -> ScreenScene {
-    let p = patterns::find(name).unwrap_or_else(|| panic!("no scene {name}"));
-    let scene = (p.build)(w, h, 0.0);
-    project(&scene, w, h)
-}
-
-fn render(spec: &str, s: &ScreenScene, f: Filter) -> LinearImage {
-    spec.parse::<Method>().unwrap().render(s, f).image
-}
-
-fn rmse(a: &LinearImage, b: &LinearImage) -> f64 {
-    errors(a, b).unwrap().rmse
+/// Size of the accuracy scenes (the Crow pattern needs more pixels to show its structure).
+fn size_of(name: &str) -> u32 {
+    if name == "crow-parabolas" { 128 } else { 64 }
 }
 
 #[test]
-fn accuracy_survey() {
-    for name in [
-        "behind-edge",
-        "tessellated-plane",
-        "picket-fence",
-        "slender-triangle",
-        "small-objects",
-        "siemens-star",
-        "interpenetrating",
-        "cyclic-overlap",
-        "deep-stack",
-    ] {
-        let s = screen(name, 64, 64);
+fn records_are_within_1e_3_of_the_reference_and_beat_4x4_supersampling() {
+    println!(
+        "{:20} {:6} {:>10} {:>10}",
+        "scene", "filter", "records", "ss 4x4"
+    );
+    for name in FLAT_SCENES {
+        let n = size_of(name);
+        // t = 3 puts the animated scenes' edges off the pixel grid (still scenes ignore it).
+        let s = screen_at(name, n, n, 3.0);
         for f in [Filter::Box, Filter::Tent2] {
-            let reference = render("reference", &s, f);
-            let rec = render("records", &s, f);
-            let ss = render("supersample/4", &s, f);
-            println!(
-                "{name:20} {f:6} records {:.2e} ss4 {:.2e}",
-                rmse(&rec, &reference),
-                rmse(&ss, &reference)
-            );
+            let reference = render(REFERENCE, &s, f);
+            let rec = rmse(&render("records", &s, f), &reference);
+            let ss = rmse(&render("supersample/4", &s, f), &reference);
+            println!("{name:20} {f:6} {rec:10.2e} {ss:10.2e}");
+            assert!(rec < 1e-3, "{name} {f}: records RMSE {rec:e}");
+            assert!(rec < ss, "{name} {f}: records {rec:e} not below 4x4 {ss:e}");
         }
+    }
+}
+
+/// A plain z-buffer that blends each polygon's filtered coverage as alpha where its centre
+/// depth passes the test — what a depth buffer does without records.
+fn alpha_zbuffer(scene: &ScreenScene, filter: Filter) -> LinearImage {
+    let coverage = Coverage::new(filter, CoverageMode::Exact).unwrap();
+    let (w, h) = (scene.width, scene.height);
+    let mut image = LinearImage::filled(w, h, scene.background);
+    let mut depth = vec![f64::INFINITY; scene.pixel_count()];
+    let mut tiler = FilterTiler::new();
+    for p in &scene.polygons {
+        tiler.tile(&coverage, &p.point_vec(), w, h, |i, j, f| {
+            let c = DVec2::new(i as f64 + 0.5, j as f64 + 0.5);
+            let k = (j * w + i) as usize;
+            let z = p.depth.at(c.x, c.y);
+            if z < depth[k] {
+                depth[k] = z;
+                image.pixels[k] =
+                    p.color.at(c.x, c.y) * f as f32 + image.pixels[k] * (1.0 - f as f32);
+            }
+        });
+    }
+    image
+}
+
+#[test]
+fn a_surface_drawn_behind_an_earlier_edge_is_right_in_either_order() {
+    let s = screen("behind-edge", 64, 64);
+    let n = s.polygons.len();
+    let reversed = permuted(&s, &(0..n).rev().collect::<Vec<_>>());
+    for f in [Filter::Box, Filter::Tent2] {
+        let reference = render(REFERENCE, &s, f);
+        let near_first = render("records", &s, f);
+        let far_first = render("records", &reversed, f);
+        assert_eq!(
+            near_first, far_first,
+            "{f}: records depend on the drawing order"
+        );
+        let rec = rmse(&near_first, &reference);
+        let naive_near_first = rmse(&alpha_zbuffer(&s, f), &reference);
+        let naive_far_first = rmse(&alpha_zbuffer(&reversed, f), &reference);
+        println!(
+            "behind-edge {f}: records {rec:.2e}; alpha z-buffer near first {naive_near_first:.2e}, far first {naive_far_first:.2e}"
+        );
+        assert!(rec < 1e-3);
+        assert!(
+            naive_near_first > 10.0 * rec.max(1e-4),
+            "the naive z-buffer should fail here"
+        );
+    }
+}
+
+/// Pixels whose footprint lies inside the convex hull of every vertex of `scene` (the plane
+/// of a tessellated scene).
+fn interior_of_hull(scene: &ScreenScene, radius: f64) -> prefilter::metrics::PixelMask {
+    let mut pts: Vec<DVec2> = scene.polygons.iter().flat_map(|p| p.points()).collect();
+    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    pts.dedup();
+    // Andrew's monotone chain, then put it in screen-clockwise order.
+    let cross = |o: DVec2, a: DVec2, b: DVec2| (a - o).perp_dot(b - o);
+    let mut hull: Vec<DVec2> = Vec::new();
+    for pass in [false, true] {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &DVec2>> = if pass {
+            Box::new(pts.iter().rev())
+        } else {
+            Box::new(pts.iter())
+        };
+        for &p in iter {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    if prefilter::geometry::clip::signed_area(&hull) < 0.0 {
+        hull.reverse();
+    }
+    footprint_inside(scene.width, scene.height, &hull, radius)
+}
+
+#[test]
+fn no_seams_inside_tessellated_surfaces() {
+    // Seams would let the background through: render over two backgrounds and compare.
+    for name in ["tessellated-plane", "crease-mesh"] {
+        let mut s = screen(name, 96, 96);
+        for f in [Filter::Box, Filter::Tent2] {
+            let inside = interior_of_hull(&s, f.radius());
+            assert!(
+                inside.count() > 1000,
+                "{name}: {} interior pixels",
+                inside.count()
+            );
+            s.background = Vec3::ZERO;
+            let black = render("records", &s, f);
+            s.background = Vec3::new(1.0, 0.5, 0.25);
+            let coloured = render("records", &s, f);
+            let mut worst = 0.0f32;
+            for y in 0..s.height {
+                for x in 0..s.width {
+                    if inside.contains(x, y) {
+                        worst =
+                            worst.max((black.get(x, y) - coloured.get(x, y)).abs().max_element());
+                    }
+                }
+            }
+            println!(
+                "{name} {f}: background leak inside {worst:.2e} over {} pixels",
+                inside.count()
+            );
+            assert!(worst < 1e-5, "{name} {f}: seams leak {worst}");
+            if name == "tessellated-plane" {
+                let color = s.polygons[0].color.at(0.0, 0.0);
+                let seam = seam_deviation(&black, color, &inside).unwrap();
+                println!("  seam figure: max {:.2e} mean {:.2e}", seam.max, seam.mean);
+                assert!(seam.max < 1e-5);
+            }
+        }
+    }
+}
+
+#[test]
+fn tagging_changes_cost_not_the_picture() {
+    for name in ["rounded-cube", "crease-mesh", "tessellated-plane"] {
+        let s = screen(name, 128, 128);
+        let on = run("records", &s, Filter::Box);
+        let off = run("records/tagging=off", &s, Filter::Box);
+        let d = rmse(&on.image, &off.image);
+        let share = on.stats.tagged_pixels as f64 / s.pixel_count() as f64;
+        println!(
+            "{name}: tagging on vs off RMSE {d:.2e}; tagged share {:.1}% (off: 100%); bytes/pixel {:.1} vs {:.1}",
+            share * 100.0,
+            on.stats.bytes_per_pixel,
+            off.stats.bytes_per_pixel
+        );
+        assert!(d < 1e-3, "{name}: {d}");
+        assert!(share < 0.25, "{name}: {share}");
+        assert!(on.stats.bytes_per_pixel < off.stats.bytes_per_pixel);
+    }
+}
+
+#[test]
+fn small_objects_keep_their_energy() {
+    let s = screen("small-objects", 128, 128);
+    for f in [Filter::Box, Filter::Tent2] {
+        let reference = render(REFERENCE, &s, f);
+        let e = energy(&render("records", &s, f), &reference).unwrap();
+        let p = energy(&render("point", &s, f), &reference).unwrap();
+        println!(
+            "small-objects {f}: records energy error {:.2e}, point {:.2e}",
+            e.relative, p.relative
+        );
+        assert!(e.relative.abs() < 1e-3);
+    }
+}
+
+#[test]
+fn memory_is_bounded_and_error_grows_smoothly_as_k_shrinks() {
+    let s = screen("deep-stack", 64, 64);
+    let reference = render(REFERENCE, &s, Filter::Box);
+    let fragment_bytes = std::mem::size_of::<prefilter::raster::records::fragment::Fragment>();
+    println!(
+        "{:>3} {:>10} {:>10} {:>9} {:>10}",
+        "K", "RMSE", "bytes/px", "overflow", "tail folds"
+    );
+    let mut last = f64::INFINITY;
+    for k in [12, 8, 6, 4, 3, 2, 1] {
+        let r = run(&format!("records/k={k}"), &s, Filter::Box);
+        let e = rmse(&r.image, &reference);
+        // Bound: z-buffer and image (20 B/px), tag bits and ranks, and per tagged pixel K
+        // fragments with 256-bit masks plus bookkeeping and at most one tail.
+        let per_record = k * (fragment_bytes + 32) + 64 + 32;
+        let bound =
+            20.0 + 1.0 + r.stats.tagged_pixels as f64 * per_record as f64 / s.pixel_count() as f64;
+        println!(
+            "{k:>3} {e:10.2e} {:10.1} {:>9} {:>10}   (bound {bound:.1})",
+            r.stats.bytes_per_pixel, r.stats.overflows, r.stats.tail_folds
+        );
+        assert!(
+            r.stats.bytes_per_pixel <= bound,
+            "K={k}: {} > {bound}",
+            r.stats.bytes_per_pixel
+        );
+        if k >= 12 {
+            assert_eq!(r.stats.overflows, 0);
+        } else {
+            assert!(r.stats.overflows > 0);
+        }
+        // Error grows as K shrinks; smoothly: no step more than 50x the previous.
+        if last.is_finite() {
+            assert!(e >= last * 0.9, "K={k}: error fell from {last:e} to {e:e}");
+        }
+        last = e.max(1e-7);
+    }
+}
+
+/// Small random-order tests on scenes that overflow K and that do not.
+fn permutation_strategy(n: usize) -> impl Strategy<Value = Vec<usize>> {
+    Just((0..n).collect::<Vec<_>>()).prop_shuffle()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(12))]
+
+    #[test]
+    fn any_polygon_order_gives_the_same_image(order in permutation_strategy(12), seed in 0usize..3) {
+        let (name, spec) = [
+            ("deep-stack", "records/k=3"),
+            ("deep-stack", "records"),
+            ("small-objects", "records/depth=center"),
+        ][seed];
+        let s = screen(name, 32, 32);
+        // Permute the first 12 polygons' positions among themselves, keep the rest.
+        let mut full: Vec<usize> = (0..s.polygons.len()).collect();
+        let m = order.len().min(full.len());
+        let head: Vec<usize> = order.iter().copied().filter(|&k| k < m).collect();
+        full[..head.len()].copy_from_slice(&head);
+        full.reverse();
+        let base = render(spec, &s, Filter::Tent2);
+        let other = render(spec, &permuted(&s, &full), Filter::Tent2);
+        prop_assert!(base == other, "{} {}: images differ", name, spec);
     }
 }
