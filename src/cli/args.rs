@@ -27,7 +27,9 @@ impl FromStr for Size {
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct GltfArgs {
     /// glTF files: which scene of the file (default: the file's default scene).
-    #[arg(long = "scene", value_name = "N")]
+    // Its own id: `scene` is already the subcommands' positional SCENE argument, and a shared
+    // id made `--scene N` set SCENE instead.
+    #[arg(long = "scene", id = "gltf_scene", value_name = "N")]
     pub scene: Option<usize>,
     /// glTF files: which camera (in node traversal order; default: the first, or a framing
     /// camera when the file has none).

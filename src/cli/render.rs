@@ -57,6 +57,11 @@ pub fn run(args: RenderArgs) -> Result<(), Box<dyn std::error::Error>> {
         None => args.method.parse()?,
     };
     let size = args.size.map(|Size(w, h)| (w, h));
+    // Refuse a requested size before the scene is built at it; a file's own size is checked
+    // once it is known.
+    if let Some((w, h)) = size {
+        prefilter::raster::check_image_size(w, h)?;
+    }
     let scene = source.load(size, args.time, &args.gltf.options())?;
     prefilter::raster::check_image_size(scene.width, scene.height)?;
     let screen = project(&scene, scene.width, scene.height);

@@ -1,0 +1,335 @@
+//! The `prefilter` binary end to end (`std::process::Command` on `CARGO_BIN_EXE_prefilter`):
+//! `render` writes PNG and EXR images of the right size (the EXR holding exactly the linear
+//! image the library renders), `--stats` writes the phases as JSON, and every bad input —
+//! broken glTF files of several kinds, an unknown scene or method, an image too large —
+//! exits non-zero with a message that names the culprit and the reason, never a panic
+//! (DESIGN §10).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use prefilter::filter::Filter;
+use prefilter::geometry::project;
+use prefilter::imaging::read_image;
+use prefilter::raster::Method;
+use prefilter::scene::patterns;
+use serde_json::{Value, json};
+
+mod common;
+
+use common::{Doc, UNSIGNED_SHORT};
+
+fn temp_dir(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("prefilter-cli-{}-{test}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn prefilter(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_prefilter"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Runs a command that must fail cleanly: non-zero exit, one `error:` message containing every
+/// one of `needles`, no panic. Returns the message.
+fn fails_with(args: &[&str], needles: &[&str]) -> String {
+    let out = prefilter(args);
+    let err = stderr(&out);
+    assert!(!out.status.success(), "{args:?} succeeded: {err}");
+    assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    assert!(err.starts_with("error: "), "{args:?}: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: `{n}` not in: {err}");
+    }
+    err
+}
+
+fn path_str(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn render_builtin_writes_png_and_exr_of_the_requested_size() {
+    let dir = temp_dir("images");
+    let (png, exr) = (dir.join("cube.png"), dir.join("cube.exr"));
+    for path in [&png, &exr] {
+        let out = prefilter(&[
+            "render",
+            "rounded-cube",
+            "--size",
+            "64x48",
+            "-o",
+            path_str(path),
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let line = String::from_utf8_lossy(&out.stdout);
+        assert!(line.starts_with("rounded-cube: 64x48 with point"), "{line}");
+    }
+    let decoded = image::open(&png).unwrap();
+    assert_eq!((decoded.width(), decoded.height()), (64, 48));
+    assert!(matches!(decoded, image::DynamicImage::ImageRgb8(_)));
+    // The EXR is the linear image the library renders, bit for bit.
+    let from_exr = read_image(&exr).unwrap();
+    let scene = (patterns::find("rounded-cube").unwrap().build)(64, 48, 0.0);
+    let library = Method::Point
+        .render(&project(&scene, 64, 48), Filter::Box)
+        .image;
+    assert_eq!((from_exr.width, from_exr.height), (64, 48));
+    assert_eq!(from_exr.pixels, library.pixels);
+    // Not a blank image: the cube and the background are both there.
+    let distinct: std::collections::HashSet<[u32; 3]> = from_exr
+        .pixels
+        .iter()
+        .map(|p| p.to_array().map(f32::to_bits))
+        .collect();
+    assert!(distinct.len() > 50, "{} colours", distinct.len());
+}
+
+#[test]
+fn stats_json_lists_the_phases() {
+    let dir = temp_dir("stats");
+    let (png, stats) = (dir.join("edge.png"), dir.join("stats.json"));
+    let out = prefilter(&[
+        "render",
+        "behind-edge",
+        "--method",
+        "records",
+        "--size",
+        "40x30",
+        "-o",
+        path_str(&png),
+        "--stats",
+        path_str(&stats),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let json: Value = serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
+    assert!(
+        json["method"].as_str().unwrap().starts_with("records"),
+        "{json}"
+    );
+    let phases: Vec<&str> = json["phases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| {
+            assert!(p["time"].as_f64().unwrap() >= 0.0, "{p}");
+            p["name"].as_str().unwrap()
+        })
+        .collect();
+    assert_eq!(phases, ["tag", "cull", "count", "draw", "resolve"]);
+    assert!(json["tagged_pixels"].as_u64().unwrap() > 0, "{json}");
+    assert!(json["fragments"].as_u64().unwrap() > 0, "{json}");
+    assert!(json["bytes"].as_u64().unwrap() > 0, "{json}");
+}
+
+/// A valid one-triangle `.glb` with a camera (used by the glTF tests below).
+fn triangle_doc(position: [f32; 3]) -> Doc {
+    let mut d = Doc::new();
+    let p = d.vec3(&[position, [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
+    let i = d.indices(&[0, 1, 2], UNSIGNED_SHORT);
+    d.mesh_node(
+        json!([{"attributes": {"POSITION": p}, "indices": i}]),
+        json!({}),
+    );
+    d.json["cameras"] = json!([{"type": "perspective",
+        "perspective": {"yfov": 0.8, "znear": 0.1}, "extras": {"width": 32, "height": 24}}]);
+    let cn = d.push(
+        "nodes",
+        json!({"camera": 0, "translation": [0.3, 0.3, 3.0]}),
+    );
+    d.root(cn);
+    d
+}
+
+#[test]
+fn render_gltf_file_with_scene_and_camera_flags() {
+    let dir = temp_dir("gltf");
+    let glb = dir.join("tri.glb");
+    std::fs::write(&glb, triangle_doc([0.0, 0.0, 0.0]).glb()).unwrap();
+    let png = dir.join("tri.png");
+    let out = prefilter(&[
+        "render",
+        path_str(&glb),
+        "--scene",
+        "0",
+        "--camera",
+        "0",
+        "-o",
+        path_str(&png),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let line = String::from_utf8_lossy(&out.stdout);
+    assert!(line.starts_with("tri: 32x24 with point"), "{line}");
+    let decoded = image::open(&png).unwrap();
+    assert_eq!(
+        (decoded.width(), decoded.height()),
+        (32, 24),
+        "camera extras size"
+    );
+    // Out-of-range flags name the file and what is missing.
+    fails_with(
+        &[
+            "render",
+            path_str(&glb),
+            "--camera",
+            "3",
+            "-o",
+            path_str(&png),
+        ],
+        &["tri.glb", "camera node 3 does not exist (1 available)"],
+    );
+    fails_with(
+        &[
+            "render",
+            path_str(&glb),
+            "--scene",
+            "2",
+            "-o",
+            path_str(&png),
+        ],
+        &["tri.glb", "scene 2 does not exist (1 available)"],
+    );
+}
+
+#[test]
+fn broken_gltf_files_fail_with_the_file_name_and_the_reason() {
+    let dir = temp_dir("broken");
+    let out_png = dir.join("out.png");
+    let good = triangle_doc([0.0, 0.0, 0.0]);
+    let mut unknown_ext = good.clone();
+    unknown_ext.json["extensionsUsed"] = json!(["KHR_draco_mesh_compression"]);
+    unknown_ext.json["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]);
+    let mut short = good.glb();
+    short.truncate(short.len() - 20);
+    let cases: Vec<(&str, Option<Vec<u8>>, Vec<&str>)> = vec![
+        ("missing.glb", None, vec!["cannot read the file"]),
+        (
+            "magic.glb",
+            Some(b"PNG\x89 definitely not glTF".to_vec()),
+            vec!["not a glTF file", "bad magic"],
+        ),
+        (
+            "nan.glb",
+            Some(triangle_doc([f32::NAN, 0.0, 0.0]).glb()),
+            vec!["POSITION", "NaN or infinite"],
+        ),
+        (
+            "json.gltf",
+            Some(b"{\"asset\": {\"version\": \"2.0\"}, \"nodes\": [".to_vec()),
+            vec!["bad glTF JSON at line 1"],
+        ),
+        (
+            "draco.glb",
+            Some(unknown_ext.glb()),
+            vec![
+                "required extension KHR_draco_mesh_compression is not supported",
+                "KHR_lights_punctual",
+            ],
+        ),
+        ("short.glb", Some(short), vec!["not a glTF file"]),
+    ];
+    for (name, bytes, reasons) in cases {
+        let path = dir.join(name);
+        if let Some(bytes) = bytes {
+            std::fs::write(&path, bytes).unwrap();
+        }
+        let mut needles = vec![path_str(&path)];
+        needles.extend(reasons);
+        let err = fails_with(
+            &["render", path_str(&path), "-o", path_str(&out_png)],
+            &needles,
+        );
+        assert_eq!(err.lines().count(), 1, "one line: {err}");
+    }
+    assert!(!out_png.exists(), "no image is written for a broken file");
+}
+
+#[test]
+fn unknown_scene_and_method_are_explained() {
+    fails_with(
+        &["render", "no-such-scene"],
+        &[
+            "unknown scene `no-such-scene`",
+            "prefilter scenes",
+            ".gltf/.glb",
+        ],
+    );
+    fails_with(
+        &["render", "rounded-cube", "--method", "bogus"],
+        &[
+            "method `bogus`",
+            "unknown method",
+            "point, supersample, records",
+        ],
+    );
+    fails_with(
+        &["render", "rounded-cube", "--method", "records/k=zero"],
+        &["method `records/k=zero`", "k"],
+    );
+    // Clap's own usage errors exit with 2 and say what was wrong.
+    let out = prefilter(&["render", "rounded-cube", "--filter", "sinc"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("sinc"), "{}", stderr(&out));
+}
+
+#[test]
+fn huge_image_is_refused_up_front() {
+    let dir = temp_dir("huge");
+    let png = dir.join("huge.png");
+    let start = std::time::Instant::now();
+    for scene in ["rounded-cube", "tessellated-plane"] {
+        fails_with(
+            &[
+                "render",
+                scene,
+                "--size",
+                "100000x100000",
+                "-o",
+                path_str(&png),
+            ],
+            &[
+                "image size 100000x100000",
+                "exceeds the limit of 268435456 pixels",
+            ],
+        );
+    }
+    // Refused before anything at that size is built or allocated.
+    assert!(
+        start.elapsed().as_secs_f64() < 10.0,
+        "{:?}",
+        start.elapsed()
+    );
+    assert!(!png.exists());
+    // A glTF file asking for a huge size through its camera extras is refused too.
+    let mut d = triangle_doc([0.0, 0.0, 0.0]);
+    d.json["cameras"][0]["extras"] = json!({"width": 100000, "height": 100000});
+    let glb = dir.join("huge.glb");
+    std::fs::write(&glb, d.glb()).unwrap();
+    // The loader's memory bound counts the image's pixels, so it refuses the file first.
+    fails_with(
+        &["render", path_str(&glb), "-o", path_str(&png)],
+        &["huge.glb", "more than the limit of 2147483648"],
+    );
+}
+
+#[test]
+fn scenes_lists_every_builtin() {
+    let out = prefilter(&["scenes"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(text.lines().count(), patterns::all().len());
+    for p in patterns::all() {
+        assert!(
+            text.lines().any(|l| l.starts_with(p.name)),
+            "{} missing",
+            p.name
+        );
+    }
+}
