@@ -208,7 +208,9 @@ fn broken_gltf_files_fail_with_the_file_name_and_the_reason() {
     unknown_ext.json["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]);
     let mut short = good.glb();
     short.truncate(short.len() - 20);
-    let cases: Vec<(&str, Option<Vec<u8>>, Vec<&str>)> = vec![
+    // (file name, its bytes (`None`: not written), what the message must say)
+    type Case<'a> = (&'a str, Option<Vec<u8>>, Vec<&'a str>);
+    let cases: Vec<Case> = vec![
         ("missing.glb", None, vec!["cannot read the file"]),
         (
             "magic.glb",
