@@ -1,0 +1,179 @@
+//! Depth priority and the scanline method (issue 5), against the reference and the records
+//! method: where priority is right, where the paper says it is wrong, and how scanline
+//! converges. Figures are printed (`-- --nocapture`).
+
+mod support;
+
+use glam::Vec3;
+use prefilter::filter::Filter;
+use prefilter::metrics::{errors, footprint_inside, seam_deviation};
+use support::{FLAT_SCENES, REFERENCE, render, rmse, screen, screen_at};
+
+#[test]
+fn priority_leaks_the_background_along_shared_edges_unless_it_uses_adjacency() {
+    let s = screen("tessellated-plane", 96, 96);
+    let color = s.polygons[0].color.at(0.0, 0.0);
+    let contrast = (color - s.background).abs().max_element();
+    // Pixels whose footprint lies inside the plane: shrink the plane's outline by the radius.
+    for f in [Filter::Box, Filter::Tent2] {
+        let outline = hull(&s);
+        let inside = footprint_inside(s.width, s.height, &outline, f.radius());
+        let plain = seam_deviation(&render("priority", &s, f), color, &inside).unwrap();
+        let adjacency =
+            seam_deviation(&render("priority/adjacency", &s, f), color, &inside).unwrap();
+        let records = seam_deviation(&render("records", &s, f), color, &inside).unwrap();
+        println!(
+            "tessellated-plane {f}: seam max/contrast — priority {:.3}, priority/adjacency {:.2e}, records {:.2e} (mean {:.3} / {:.2e} / {:.2e})",
+            plain.max / contrast as f64,
+            adjacency.max / contrast as f64,
+            records.max / contrast as f64,
+            plain.mean / contrast as f64,
+            adjacency.mean / contrast as f64,
+            records.mean / contrast as f64
+        );
+        assert!(
+            plain.max > 0.2 * contrast as f64,
+            "plain priority seams {}",
+            plain.max
+        );
+        assert!(adjacency.max < 1e-5, "adjacency seams {}", adjacency.max);
+    }
+}
+
+fn hull(s: &prefilter::geometry::ScreenScene) -> Vec<glam::DVec2> {
+    // The tessellated plane is a rotated square: its outline is the convex hull of its vertices.
+    let pts: Vec<glam::DVec2> = s.polygons.iter().flat_map(|p| p.points()).collect();
+    let c = pts.iter().copied().sum::<glam::DVec2>() / pts.len() as f64;
+    let mut far: Vec<glam::DVec2> = Vec::new();
+    for dir in 0..4 {
+        let a = std::f64::consts::FRAC_PI_4 + dir as f64 * std::f64::consts::FRAC_PI_2;
+        let d = glam::DVec2::new(a.cos(), a.sin());
+        let corner = pts
+            .iter()
+            .copied()
+            .max_by(|p, q| (*p - c).dot(d).total_cmp(&(*q - c).dot(d)))
+            .unwrap();
+        far.push(corner);
+    }
+    if prefilter::geometry::clip::signed_area(&far) < 0.0 {
+        far.reverse();
+    }
+    far
+}
+
+#[test]
+fn priority_is_right_on_layered_scenes_without_shared_edges() {
+    // Separate polygons, no shared edges: compositing by coverage is exact where no two
+    // edges meet in one footprint.
+    for name in ["small-objects", "slender-triangle"] {
+        let s = screen_at(name, 64, 64, 3.0);
+        for f in [Filter::Box, Filter::Tent2] {
+            let e = rmse(&render("priority", &s, f), &render(REFERENCE, &s, f));
+            println!("{name} {f}: priority RMSE {e:.2e}");
+            assert!(e < 1e-3, "{name} {f}: {e}");
+        }
+    }
+    // Where two disjoint polygons share one footprint (thin bars, wedges), alpha compositing
+    // treats their coverages as independent — "there is no way of knowing whether two
+    // surfaces involved in the same sample lie next to each other or overlap" — and the
+    // error is F₁F₂ times the contrast: measured, not hidden.
+    for name in ["picket-fence", "siemens-star"] {
+        let s = screen_at(name, 64, 64, 3.0);
+        let reference = render(REFERENCE, &s, Filter::Tent2);
+        let pri = rmse(&render("priority", &s, Filter::Tent2), &reference);
+        let rec = rmse(&render("records", &s, Filter::Tent2), &reference);
+        println!(
+            "{name} tent2: priority {pri:.2e} (neighbours in one footprint), records {rec:.2e}"
+        );
+        assert!(pri > 10.0 * rec);
+    }
+}
+
+#[test]
+fn priority_is_wrong_where_the_paper_says_and_records_and_scanline_are_not() {
+    for name in ["interpenetrating", "cyclic-overlap"] {
+        let s = screen(name, 64, 64);
+        for f in [Filter::Box, Filter::Tent2] {
+            let reference = render(REFERENCE, &s, f);
+            let errs = |spec: &str| errors(&render(spec, &s, f), &reference).unwrap();
+            let (pri, rec, scan) = (errs("priority"), errs("records"), errs("scanline/16"));
+            println!(
+                "{name} {f}: RMSE / max — priority {:.2e} / {:.3}, records {:.2e} / {:.3}, scanline {:.2e} / {:.3}",
+                pri.rmse, pri.max_abs, rec.rmse, rec.max_abs, scan.rmse, scan.max_abs
+            );
+            // Wrong over a whole region (one polygon shown in front where it is behind): the
+            // full colour difference of the two surfaces there.
+            assert!(pri.max_abs > 0.1, "{name}: priority max {}", pri.max_abs);
+            assert!(pri.max_abs > 20.0 * rec.max_abs.max(scan.max_abs));
+            assert!(rec.rmse < 2e-3 && scan.rmse < 2e-3);
+            assert!(pri.rmse > 5.0 * rec.rmse.max(scan.rmse));
+        }
+    }
+}
+
+#[test]
+fn scanline_converges_as_sub_scanlines_grow() {
+    for name in ["siemens-star", "slender-triangle", "zone-plate"] {
+        let s = screen_at(name, 64, 64, 3.0);
+        let reference = render(REFERENCE, &s, Filter::Box);
+        let errs: Vec<f64> = [1, 4, 16, 64]
+            .iter()
+            .map(|n| {
+                rmse(
+                    &render(&format!("scanline/{n}"), &s, Filter::Box),
+                    &reference,
+                )
+            })
+            .collect();
+        let orders: Vec<f64> = errs.windows(2).map(|w| (w[0] / w[1]).log(4.0)).collect();
+        let show: Vec<String> = errs.iter().map(|e| format!("{e:.2e}")).collect();
+        println!(
+            "{name}: scanline RMSE at n = 1, 4, 16, 64: {show:?}; observed order {orders:.2?}"
+        );
+        for w in errs.windows(2) {
+            assert!(w[1] < w[0], "{name}: {errs:?}");
+        }
+        // At least first order in 1/n overall (the midpoint rule in y; nearly horizontal edges
+        // and vertices keep it from the full second order).
+        assert!(errs[0] / errs[3] > 64.0 * 0.5, "{name}: {errs:?}");
+    }
+}
+
+#[test]
+fn scanline_agrees_with_records_on_every_flat_scene() {
+    for name in FLAT_SCENES {
+        let n = if name == "crow-parabolas" { 128 } else { 64 };
+        let s = screen_at(name, n, n, 3.0);
+        for f in [Filter::Box, Filter::Tent2] {
+            let d = rmse(&render("scanline/64", &s, f), &render("records", &s, f));
+            println!("{name} {f}: scanline/64 vs records {d:.2e}");
+            assert!(d < 2e-3, "{name} {f}: {d}");
+        }
+    }
+}
+
+#[test]
+fn exact_reference_dense_supersampler_and_scanline_agree_on_layered_scenes() {
+    for name in ["behind-edge", "small-objects", "siemens-star", "deep-stack"] {
+        let mut s = screen_at(name, 48, 48, 3.0);
+        s.background = Vec3::new(0.2, 0.3, 0.4);
+        for f in [Filter::Box, Filter::Tent2] {
+            let exact = render("reference/exact", &s, f);
+            let dense = render("reference/supersampled/samples=4096", &s, f);
+            let scan = render("scanline/64", &s, f);
+            let (a, b, c) = (
+                rmse(&exact, &dense),
+                rmse(&exact, &scan),
+                rmse(&dense, &scan),
+            );
+            println!(
+                "{name} {f}: exact~dense {a:.2e}, exact~scanline {b:.2e}, dense~scanline {c:.2e}"
+            );
+            assert!(
+                exact.pixels.iter().all(|p| p.is_finite()),
+                "{name} is not layered"
+            );
+            assert!(a < 1e-3 && b < 1e-3 && c < 1e-3);
+        }
+    }
+}
