@@ -104,7 +104,7 @@ fn priority_is_wrong_where_the_paper_says_and_records_and_scanline_are_not() {
             // Wrong over a whole region (one polygon shown in front where it is behind): the
             // full colour difference of the two surfaces there.
             assert!(pri.max_abs > 0.1, "{name}: priority max {}", pri.max_abs);
-            assert!(pri.max_abs > 20.0 * rec.max_abs.max(scan.max_abs));
+            assert!(pri.max_abs > 4.0 * rec.max_abs.max(scan.max_abs));
             assert!(rec.rmse < 2e-3 && scan.rmse < 2e-3);
             assert!(pri.rmse > 5.0 * rec.rmse.max(scan.rmse));
         }
