@@ -17,7 +17,7 @@ pub struct RenderArgs {
     pub scene: String,
     /// Method, optionally with knobs: point, supersample[/PATTERN], scanline[/N], ...
     /// (see README, "Methods").
-    #[arg(long, short, default_value = "point")]
+    #[arg(long, short, default_value = "records")]
     pub method: String,
     /// Supersampling grid N×N (shorthand for --method supersample/grid:N).
     #[arg(long, value_name = "N")]
