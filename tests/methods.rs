@@ -177,3 +177,84 @@ fn exact_reference_dense_supersampler_and_scanline_agree_on_layered_scenes() {
         }
     }
 }
+
+#[test]
+fn every_scene_renders_with_every_method_at_several_sizes() {
+    for p in prefilter::scene::patterns::all() {
+        for (w, h) in [(17, 9), (40, 40)] {
+            let s = screen_at(p.name, w, h, 1.5);
+            for spec in [
+                "point",
+                "supersample/2",
+                "supersample/jittered:2",
+                "records/k=2",
+                "priority/adjacency",
+                "scanline/2",
+            ] {
+                for f in [Filter::Box, Filter::Mitchell] {
+                    let img = render(spec, &s, f);
+                    assert_eq!((img.width, img.height), (w, h));
+                    assert!(
+                        img.pixels.iter().all(|c| c.is_finite()),
+                        "{} {spec} {f}: non-finite pixel",
+                        p.name
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_polygon_crossing_the_camera_plane_renders_its_visible_part_only() {
+    use prefilter::scene::{Camera, Lighting, Material, Mesh, Scene};
+    // A floor quad running from behind the camera to far in front of it.
+    let mut mesh = Mesh::new(0);
+    mesh.push_polygon_at(&[
+        Vec3::new(-1.0, -1.0, 5.0),
+        Vec3::new(1.0, -1.0, 5.0),
+        Vec3::new(1.0, -1.0, -20.0),
+        Vec3::new(-1.0, -1.0, -20.0),
+    ]);
+    let scene = Scene {
+        meshes: vec![mesh],
+        materials: vec![Material {
+            double_sided: true,
+            ..Material::unlit(Vec3::ONE)
+        }],
+        camera: Camera::look_at(Vec3::ZERO, Vec3::new(0.0, 0.0, -1.0), 1.0, 0.1, Some(100.0)),
+        lighting: Lighting::default(),
+        background: Vec3::ZERO,
+        width: 64,
+        height: 64,
+    };
+    let s = prefilter::geometry::project(&scene, 64, 64);
+    assert_eq!(s.stats.near_clipped, 1);
+    let img = render("point", &s, Filter::Box);
+    // Where the ray through a pixel centre meets the floor y = -1: y_ndc = -f/d.
+    let f = 1.0 / 0.5f64.tan();
+    let (mut wrong, mut lit_count) = (0, 0);
+    for y in 0..64 {
+        for x in 0..64 {
+            let lit = img.get(x, y).x > 0.5;
+            lit_count += usize::from(lit);
+            let x_ndc = (x as f64 + 0.5) / 32.0 - 1.0;
+            let y_ndc = 1.0 - (y as f64 + 0.5) / 32.0;
+            if y_ndc >= 0.0 {
+                // Above the horizon: the part behind the camera must not wrap around.
+                assert!(!lit, "pixel ({x}, {y}) above the horizon is lit");
+                continue;
+            }
+            let d = -f / y_ndc;
+            let x_world = x_ndc * d / f;
+            // Clearly inside or clearly outside (a pixel away from the floor's outline).
+            let inside = d < 19.0 && x_world.abs() < 1.0 - 2.0 * d / (32.0 * f);
+            let outside = d > 21.0 || x_world.abs() > 1.0 + 2.0 * d / (32.0 * f);
+            if (inside && !lit) || (outside && lit) {
+                wrong += 1;
+            }
+        }
+    }
+    assert!(lit_count > 100, "only {lit_count} pixels of floor");
+    assert_eq!(wrong, 0);
+}
