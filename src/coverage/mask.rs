@@ -38,6 +38,10 @@ pub struct MaskCoverage {
     row_weight: Vec<f64>,
     /// Weight of each sample, row-major.
     weights: Vec<f64>,
+    /// For rows a whole number of bytes long: `byte_sums[b][v]` is the summed column weight of
+    /// the columns set in byte value `v` at byte `b` of a row, so a mask's weight is
+    /// `Σ_rows row_weight · Σ_bytes byte_sums` (the weights are separable).
+    byte_sums: Vec<[f64; 256]>,
 }
 
 /// Sample-column range `[lo, hi)` of one row; `lo = -1` / `hi = MAX` until an edge is seen.
@@ -79,6 +83,22 @@ impl MaskCoverage {
                 ));
             }
         }
+        let byte_sums = if cols.is_multiple_of(8) {
+            (0..cols / 8)
+                .map(|b| {
+                    let mut t = [0.0; 256];
+                    for (v, sum) in t.iter_mut().enumerate() {
+                        *sum = (0..8)
+                            .filter(|bit| v >> bit & 1 == 1)
+                            .map(|bit| col_prefix[b * 8 + bit + 1] - col_prefix[b * 8 + bit])
+                            .sum();
+                    }
+                    t
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         Ok(Self {
             radius: r,
             cols,
@@ -87,6 +107,7 @@ impl MaskCoverage {
             col_prefix,
             row_weight,
             weights,
+            byte_sums,
         })
     }
 
@@ -108,6 +129,11 @@ impl MaskCoverage {
     /// `u64` words per mask.
     pub fn words(&self) -> usize {
         self.bits().div_ceil(64)
+    }
+
+    /// The weight of the whole footprint (every sample set): 1 up to rounding.
+    pub fn total_weight(&self) -> f64 {
+        self.row_weight.iter().sum::<f64>() * (self.col_prefix[self.cols] - self.col_prefix[0])
     }
 
     /// The weight of each sample (bit order).
@@ -212,8 +238,31 @@ impl MaskCoverage {
             .sum::<f64>()
     }
 
-    /// [`weight_of`](Self::weight_of) on raw words.
+    /// [`weight_of`](Self::weight_of) on raw words: by byte tables where rows are whole bytes
+    /// (B = 64, 256, 1024, …), else bit by bit ([`Self::weight_of_words_bitwise`]). The two
+    /// agree to rounding (`tests::byte_tables_match_the_bitwise_sum`).
     pub fn weight_of_words(&self, words: &[u64]) -> f64 {
+        if self.byte_sums.is_empty() || words.len() * 64 < self.bits() {
+            return self.weight_of_words_bitwise(words);
+        }
+        let row_bytes = self.cols / 8;
+        let mut acc = 0.0;
+        for (j, &rw) in self.row_weight.iter().enumerate() {
+            let mut row = 0.0;
+            for (b, table) in self.byte_sums.iter().enumerate() {
+                let k = j * row_bytes + b;
+                let byte = (words[k / 8] >> ((k % 8) * 8)) as u8;
+                row += table[byte as usize];
+            }
+            if row != 0.0 {
+                acc += rw * row;
+            }
+        }
+        acc
+    }
+
+    /// The plain twin of [`Self::weight_of_words`]: the sum of the set bits' weights.
+    pub fn weight_of_words_bitwise(&self, words: &[u64]) -> f64 {
         let mut acc = 0.0;
         for (w, &word) in words.iter().enumerate() {
             let mut rest = word;
@@ -252,6 +301,31 @@ fn set_range(words: &mut [u64], start: usize, end: usize) {
 mod tests {
     use super::*;
     use crate::geometry::clip;
+
+    #[test]
+    fn byte_tables_match_the_bitwise_sum() {
+        let mut state = 0x1234_5678_9abc_def0u64;
+        for f in Filter::ALL {
+            for b in [64, 256, 1024] {
+                let m = MaskCoverage::new(f, b).unwrap();
+                for _ in 0..50 {
+                    let words: Vec<u64> = (0..m.words())
+                        .map(|_| {
+                            state ^= state << 13;
+                            state ^= state >> 7;
+                            state ^= state << 17;
+                            state
+                        })
+                        .collect();
+                    let (fast, plain) =
+                        (m.weight_of_words(&words), m.weight_of_words_bitwise(&words));
+                    assert!((fast - plain).abs() < 1e-12, "{f} {b}: {fast} vs {plain}");
+                }
+                let full = vec![u64::MAX; m.words()];
+                assert!((m.weight_of_words(&full) - 1.0).abs() < 1e-12);
+            }
+        }
+    }
 
     #[test]
     fn grids_and_weights() {

@@ -171,7 +171,7 @@ impl SampleWeights for MaskCoverage {
         self.weight_of_words(mask)
     }
     fn total(&self) -> f64 {
-        self.weights().iter().sum()
+        self.total_weight()
     }
     fn radius(&self) -> f32 {
         MaskCoverage::radius(self) as f32
