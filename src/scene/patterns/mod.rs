@@ -15,6 +15,7 @@
 //! area. (The projection turns front faces round into the positive-area, screen-clockwise
 //! order that `ScreenScene` keeps.)
 
+pub mod bench;
 pub mod crease;
 pub mod crow;
 pub mod cube;
@@ -141,6 +142,20 @@ static PATTERNS: &[Pattern] = &[
         summary: "a large rectangle whose horizontal top edge rises 1/16 px per unit of t",
         default_size: (64, 64),
         build: edges::horizontal_edge,
+    },
+    Pattern {
+        name: "mesh-field",
+        summary: "benchmark: a lit, smooth height field of about 200,000 triangles on shared \
+                  vertices with 36 faceted pyramids floating in front; t drifts the waves",
+        default_size: bench::FIELD_SIZE,
+        build: bench::mesh_field,
+    },
+    Pattern {
+        name: "layers-20k",
+        summary: "benchmark: 20,000 flat triangles 3-40 px across, each its own surface at \
+                  its own depth; t moves them",
+        default_size: bench::LAYERS_SIZE,
+        build: bench::layers_20k,
     },
 ];
 
