@@ -9,7 +9,7 @@ use prefilter::geometry::clip::{intersect, is_convex, rect, signed_area, subtrac
 use prefilter::scene::patterns::{self, CHORD_ERROR_PX, Pattern};
 use prefilter::scene::{Mesh, Projection, Scene};
 
-const NAMES: [&str; 15] = [
+const NAMES: [&str; 17] = [
     "crow-parabolas",
     "slender-triangle",
     "picket-fence",
@@ -25,6 +25,8 @@ const NAMES: [&str; 15] = [
     "crease-mesh",
     "cyclic-overlap",
     "horizontal-edge",
+    "mesh-field",
+    "layers-20k",
 ];
 
 fn pattern(name: &str) -> &'static Pattern {
