@@ -13,9 +13,21 @@
 //! and nothing else, which is reconstruction with an impulse — there is no prefilter to apply.
 //! (For the smooth interior of a surface this is exact for any symmetric filter, DESIGN §6.)
 //!
+//! **Parallel bands.** The image is cut into fixed bands of [`BAND_ROWS`] pixel rows. Polygons
+//! are first binned by the bands their vertical extent reaches; then the bands are drawn in
+//! parallel (rayon), each into its own rows of the image and the key buffer, walking each of
+//! its polygons over the whole lattice — the same edge blocks, so the same spans, as an
+//! unbanded walk — and keeping the spans of its own rows. A sample's value and its depth test
+//! do not depend on the band, the order or the thread, so the image is bit-identical for any
+//! thread count and for any band height ([`PointSampler::render_banded`]).
+//!
 //! Stats: `samples` counts depth tests (samples covered by some polygon, summed over polygons);
 //! `bytes` is the colour buffer (12 bytes per pixel, it is the output image) plus the key
 //! buffer (8 bytes per pixel); one phase, `draw`.
+
+use std::ops::Range;
+
+use rayon::prelude::*;
 
 use super::edges::{self, SampleLattice, ShaderInterpolator};
 use super::{RenderStats, Rendered, Renderer};
@@ -64,29 +76,55 @@ impl Renderer for PointSampler {
 
     /// Renders `scene` point-sampled at pixel centres; `filter` is ignored (see the module doc).
     fn render(&self, scene: &ScreenScene, _filter: Filter) -> Rendered {
+        self.render_banded(scene, BAND_ROWS)
+    }
+}
+
+impl PointSampler {
+    /// [`Renderer::render`] with bands of `band_rows` pixel rows (at least 1); the image and
+    /// the stats other than times do not depend on `band_rows` or on the thread count.
+    pub fn render_banded(&self, scene: &ScreenScene, band_rows: u32) -> Rendered {
         let mut stats = RenderStats::named(self.label());
         let lattice = SampleLattice::pixel_centres(scene.width, scene.height);
         let mut image = LinearImage::filled(scene.width, scene.height, scene.background);
         let mut keys = vec![DepthKey::BACKGROUND; lattice.len()];
         let width = scene.width as usize;
+        let band_rows = band_rows.max(1);
         let samples = stats.time("draw", || {
-            let mut samples = 0u64;
-            for poly in &scene.polygons {
-                let shader = ShaderInterpolator::new(poly, &lattice);
-                edges::walk(poly, &lattice, |span| {
-                    samples += u64::from(span.len());
-                    let row = span.row as usize * width;
-                    shader.shade(span, |m, z, color| {
-                        let i = row + m as usize;
-                        let key = DepthKey::new(z, poly.id);
-                        if key < keys[i] {
-                            keys[i] = key;
-                            image.pixels[i] = color;
-                        }
-                    });
-                });
-            }
-            samples
+            let bins = bin_by_band(scene, band_rows, 1.0);
+            let chunk = (band_rows as usize * width).max(1);
+            image
+                .pixels
+                .par_chunks_mut(chunk)
+                .zip(keys.par_chunks_mut(chunk))
+                .zip(bins.par_iter())
+                .enumerate()
+                .map(|(band, ((pixels, keys), polys))| {
+                    let rows = band_range(band, band_rows, scene.height);
+                    let first = rows.start as usize * width;
+                    let mut samples = 0u64;
+                    for &k in polys {
+                        let poly = &scene.polygons[k as usize];
+                        let shader = ShaderInterpolator::new(poly, &lattice);
+                        edges::walk(poly, &lattice, |span| {
+                            if !rows.contains(&span.row) {
+                                return;
+                            }
+                            samples += u64::from(span.len());
+                            let row = span.row as usize * width - first;
+                            shader.shade(span, |m, z, color| {
+                                let i = row + m as usize;
+                                let key = DepthKey::new(z, poly.id);
+                                if key < keys[i] {
+                                    keys[i] = key;
+                                    pixels[i] = color;
+                                }
+                            });
+                        });
+                    }
+                    samples
+                })
+                .sum::<u64>()
         });
         stats.samples = samples;
         stats.set_bytes(
@@ -95,6 +133,41 @@ impl Renderer for PointSampler {
         );
         Rendered { image, stats }
     }
+}
+
+/// Pixel rows per band of the banded renderers (point, supersample, scanline). Fixed, so that
+/// the work split — and with it every floating-point sum — is the same for any thread count.
+pub const BAND_ROWS: u32 = 32;
+
+/// The pixel rows `[b·band_rows, min((b + 1)·band_rows, height))` of band `b`.
+pub(crate) fn band_range(band: usize, band_rows: u32, height: u32) -> Range<u32> {
+    let start = (band as u64 * u64::from(band_rows)).min(u64::from(height)) as u32;
+    let end = (u64::from(start) + u64::from(band_rows)).min(u64::from(height)) as u32;
+    start..end
+}
+
+/// Polygons by band, for `⌈height / band_rows⌉` bands: band `b` lists, in increasing order, the
+/// indices of the polygons whose vertical extent widened by `margin` pixels on both sides
+/// meets its rows (pixel row `j` is `[j, j + 1)`). A polygon is listed in every band it may
+/// reach; the renderers themselves decide exactly which samples fall in a band.
+pub(crate) fn bin_by_band(scene: &ScreenScene, band_rows: u32, margin: f64) -> Vec<Vec<u32>> {
+    let band_rows = band_rows.max(1);
+    let count = scene.height.div_ceil(band_rows) as usize;
+    let mut bins = vec![Vec::new(); count];
+    let last = f64::from(scene.height) - 1.0;
+    for (k, poly) in scene.polygons.iter().enumerate() {
+        let (lo, hi) = poly.bounds();
+        let (top, bottom) = (lo.y - margin, hi.y + margin);
+        if !(bottom >= 0.0 && top < f64::from(scene.height)) {
+            continue;
+        }
+        let j0 = top.floor().clamp(0.0, last) as u32;
+        let j1 = bottom.floor().clamp(0.0, last) as u32;
+        for bin in &mut bins[(j0 / band_rows) as usize..=(j1 / band_rows) as usize] {
+            bin.push(k as u32);
+        }
+    }
+    bins
 }
 
 #[cfg(test)]

@@ -15,12 +15,26 @@
 //!    (Gouraud), so the splat uses the partial sum `S` and the first moment `M` of the kernel,
 //!    `∫ (c₀ + c₁ u) h(u) du = c₀ ΔS + c₁ ΔM`, exact along the line.
 //!
+//! **Parallel bands.** The output rows are cut into bands of [`BAND_ROWS`] rows, drawn in
+//! parallel. A band sweeps every sub-scanline whose footprint reaches its rows — the few
+//! near its borders are swept by both neighbours — over the polygons binned to it, with its
+//! own active list, and splats only into its own rows. The active list is rebuilt from each
+//! polygon's top vertex, which gives the same edges and the same spans as the unbanded
+//! incremental list (edge blocks only move down), in the same order (activation by top `y`,
+//! then index), so every pixel receives the same contributions in the same order: the image
+//! is bit-identical for any band height and thread count
+//! ([`ScanlineOptions::render_banded`]).
+//!
 //! What is left unfiltered is the rectangle rule in `y`: the error falls as the sub-scanlines
 //! grow (about as `n⁻²` where edges are smooth, slower near vertices and nearly horizontal
 //! edges); `tests/methods.rs` prints the measured sequence.
 
-use glam::DVec2;
+use std::ops::Range;
 
+use glam::DVec2;
+use rayon::prelude::*;
+
+use super::point::{BAND_ROWS, band_range, bin_by_band};
 use super::{RenderStats, Rendered, Renderer};
 use crate::filter::Filter;
 use crate::geometry::{PolygonId, ScreenPolygon, ScreenScene};
@@ -189,11 +203,13 @@ fn push_segment(out: &mut Vec<Segment>, x0: f64, x1: f64, poly: usize) {
     out.push(Segment { x0, x1, poly });
 }
 
-/// Per-pixel accumulators: Σ weight·colour and Σ weight, in `f64`.
-struct Accumulator {
+/// Per-pixel accumulators of one band of rows `row0..`: Σ weight·colour and Σ weight, in
+/// `f64`.
+struct Accumulator<'a> {
     width: usize,
-    color: Vec<[f64; 3]>,
-    weight: Vec<f64>,
+    row0: usize,
+    color: &'a mut [[f64; 3]],
+    weight: &'a mut [f64],
 }
 
 impl Renderer for ScanlineOptions {
@@ -202,62 +218,135 @@ impl Renderer for ScanlineOptions {
     }
 
     fn render(&self, scene: &ScreenScene, filter: Filter) -> Rendered {
+        self.render_banded(scene, filter, BAND_ROWS)
+    }
+}
+
+impl ScanlineOptions {
+    /// [`Renderer::render`] with bands of `band_rows` pixel rows (at least 1); the image and
+    /// the stats other than times do not depend on `band_rows` or on the thread count.
+    pub fn render_banded(&self, scene: &ScreenScene, filter: Filter, band_rows: u32) -> Rendered {
         let mut stats = RenderStats::named(self.label());
         let (w, h) = (scene.width as usize, scene.height as usize);
-        let mut acc = Accumulator {
-            width: w,
-            color: vec![[0.0; 3]; w * h],
-            weight: vec![0.0; w * h],
-        };
-        let (segments, lines) = stats.time("draw", || self.sweep(scene, filter, &mut acc));
+        let mut color = vec![[0.0; 3]; w * h];
+        let mut weight = vec![0.0; w * h];
+        let (segments, lines) = stats.time("draw", || {
+            self.sweep(scene, filter, band_rows.max(1), &mut color, &mut weight)
+        });
         stats.segments = segments;
         stats.samples = lines;
         let image = stats.time("resolve", || {
             let mut image = LinearImage::filled(scene.width, scene.height, scene.background);
-            for (k, px) in image.pixels.iter_mut().enumerate() {
-                let c = acc.color[k];
-                let rest = 1.0 - acc.weight[k];
-                let bg = scene.background;
-                *px = glam::Vec3::new(
-                    (c[0] + f64::from(bg.x) * rest) as f32,
-                    (c[1] + f64::from(bg.y) * rest) as f32,
-                    (c[2] + f64::from(bg.z) * rest) as f32,
-                );
-            }
+            let bg = scene.background;
+            image
+                .pixels
+                .par_iter_mut()
+                .zip(color.par_iter().zip(weight.par_iter()))
+                .for_each(|(px, (c, wt))| {
+                    let rest = 1.0 - wt;
+                    *px = glam::Vec3::new(
+                        (c[0] + f64::from(bg.x) * rest) as f32,
+                        (c[1] + f64::from(bg.y) * rest) as f32,
+                        (c[2] + f64::from(bg.z) * rest) as f32,
+                    );
+                });
             image
         });
         stats.set_bytes(
-            std::mem::size_of_val(acc.color.as_slice())
-                + std::mem::size_of_val(acc.weight.as_slice())
+            std::mem::size_of_val(color.as_slice())
+                + std::mem::size_of_val(weight.as_slice())
                 + image.bytes(),
             w * h,
         );
         Rendered { image, stats }
     }
-}
 
-impl ScanlineOptions {
-    /// Sweeps all sub-scanlines into `acc`; returns (visible segments, sub-scanlines).
-    fn sweep(&self, scene: &ScreenScene, filter: Filter, acc: &mut Accumulator) -> (u64, u64) {
+    /// Sweeps all sub-scanlines into the accumulators, band by band in parallel; returns
+    /// (visible segments, sub-scanlines).
+    fn sweep(
+        &self,
+        scene: &ScreenScene,
+        filter: Filter,
+        band_rows: u32,
+        color: &mut [[f64; 3]],
+        weight: &mut [f64],
+    ) -> (u64, u64) {
+        let n = self.subscanlines.max(1) as f64;
+        let r = filter.radius();
+        let h = f64::from(scene.height);
+        let first = ((-r) * n).floor() as i64;
+        let last = ((h + r) * n).ceil() as i64;
+        let polys = &scene.polygons;
+        let top = |p: &ScreenPolygon| p.vertices.iter().map(|v| v.pos.y).fold(f64::MAX, f64::min);
+        let tops: Vec<f64> = polys.iter().map(top).collect();
+        // Every polygon active on a sub-scanline that reaches a band's rows, by band, in
+        // activation order (top y, then index).
+        let mut bins = bin_by_band(scene, band_rows, r + 3.0);
+        for bin in &mut bins {
+            bin.sort_by(|&a, &b| {
+                tops[a as usize]
+                    .total_cmp(&tops[b as usize])
+                    .then(a.cmp(&b))
+            });
+        }
+        let chunk = (band_rows as usize * scene.width as usize).max(1);
+        let segments = color
+            .par_chunks_mut(chunk)
+            .zip(weight.par_chunks_mut(chunk))
+            .zip(bins.par_iter())
+            .enumerate()
+            .map(|(band, ((color, weight), order))| {
+                let rows = band_range(band, band_rows, scene.height);
+                let mut acc = Accumulator {
+                    width: scene.width as usize,
+                    row0: rows.start as usize,
+                    color,
+                    weight,
+                };
+                // Sub-scanlines whose footprint rows may meet the band (a superset).
+                let (a, b) = (f64::from(rows.start), f64::from(rows.end));
+                let s_lo = (((a - 1.5 - r) * n).floor() as i64 - 1).max(first);
+                let s_hi = (((b + r + 0.5) * n).ceil() as i64 + 1).min(last);
+                let owner = |s: i64| {
+                    let y = (s as f64 + 0.5) / n;
+                    let j = y.floor().clamp(0.0, h - 1.0) as u32;
+                    rows.contains(&j)
+                };
+                self.sweep_band(scene, filter, order, &tops, s_lo..s_hi, owner, &mut acc)
+            })
+            .sum();
+        (segments, (last - first) as u64)
+    }
+
+    /// Sweeps sub-scanlines `lines` (in order) over the polygons `order` into the band `acc`,
+    /// splatting only into its rows. Each sub-scanline sees exactly the active spans that the
+    /// unbanded sweep sees, in the same order, so every pixel of the band receives the same
+    /// contributions in the same order. Returns the visible segments of the sub-scanlines the
+    /// band `owns` (each sub-scanline is owned by one band), so counts add up across bands.
+    #[allow(clippy::too_many_arguments)]
+    fn sweep_band(
+        &self,
+        scene: &ScreenScene,
+        filter: Filter,
+        order: &[u32],
+        tops: &[f64],
+        lines: Range<i64>,
+        owns: impl Fn(i64) -> bool,
+        acc: &mut Accumulator,
+    ) -> u64 {
         let mut segment_count = 0u64;
         let n = self.subscanlines.max(1) as f64;
         let r = filter.radius();
-        let (w, h) = (scene.width as f64, scene.height as f64);
+        let w = f64::from(scene.width);
         let polys = &scene.polygons;
-        // Polygons by top y, activated as the sweep reaches them.
-        let mut order: Vec<usize> = (0..polys.len()).collect();
-        let top = |p: &ScreenPolygon| p.vertices.iter().map(|v| v.pos.y).fold(f64::MAX, f64::min);
-        let tops: Vec<f64> = polys.iter().map(top).collect();
-        order.sort_by(|&a, &b| tops[a].total_cmp(&tops[b]).then(a.cmp(&b)));
+        let band_rows = acc.row0..acc.row0 + acc.weight.len() / acc.width.max(1);
         let mut next_poly = 0;
         let mut active: Vec<ActivePolygon> = Vec::new();
         let mut spans: Vec<LineSpan> = Vec::new();
         let mut events = Vec::new();
         let mut segments = Vec::new();
         let mut row_weights: Vec<(usize, f64)> = Vec::new();
-        let first = ((-r) * n).floor() as i64;
-        let last = ((h + r) * n).ceil() as i64;
-        for s in first..last {
+        for s in lines {
             let y = (s as f64 + 0.5) / n;
             let (y_lo, y_hi) = (s as f64 / n, (s + 1) as f64 / n);
             // Rows whose footprint the band reaches, with eq. (5)'s y factor.
@@ -274,8 +363,13 @@ impl ScanlineOptions {
             if row_weights.is_empty() {
                 continue;
             }
-            while next_poly < order.len() && tops[order[next_poly]] <= y {
-                let k = order[next_poly];
+            let owned = owns(s);
+            row_weights.retain(|(j, _)| band_rows.contains(j));
+            if row_weights.is_empty() && !owned {
+                continue;
+            }
+            while next_poly < order.len() && tops[order[next_poly] as usize] <= y {
+                let k = order[next_poly] as usize;
                 active.push(ActivePolygon::new(&polys[k], k));
                 next_poly += 1;
             }
@@ -297,7 +391,9 @@ impl ScanlineOptions {
             }
             segments.clear();
             visible_segments(&spans, &mut events, &mut segments);
-            segment_count += segments.len() as u64;
+            if owned {
+                segment_count += segments.len() as u64;
+            }
             for seg in &segments {
                 splat(
                     acc,
@@ -310,7 +406,7 @@ impl ScanlineOptions {
                 );
             }
         }
-        (segment_count, (last - first) as u64)
+        segment_count
     }
 }
 
@@ -351,7 +447,7 @@ fn splat(
             base[2] * ws + slope[2] * wm,
         ];
         for &(j, wy) in rows {
-            let k = j * acc.width + i as usize;
+            let k = (j - acc.row0) * acc.width + i as usize;
             for (a, c) in acc.color[k].iter_mut().zip(contrib) {
                 *a += wy * c;
             }

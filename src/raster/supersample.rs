@@ -33,6 +33,13 @@
 //! of triangle ∩ pixel is 0.066, 0.022, 0.0077, 0.0024 at grid:2, 4, 8, 16 (about N^-1.6); the
 //! worst pixel 0.235, 0.099, 0.038, 0.013 (about 1/N, the error of an edge along a sample row).
 //!
+//! **Parallel bands**, as in the point sampler: polygons are binned by bands of
+//! [`BAND_ROWS`](super::point::BAND_ROWS) pixel rows, the bands are drawn in parallel, each
+//! keeping the spans whose sub-samples belong to its pixel rows (the walk itself is the
+//! unbanded one), and the down-filter runs in parallel over output rows once every band is
+//! drawn. Nothing depends on the band split or the thread count: the image is bit-identical
+//! for any of them ([`SupersampleOptions::render_banded`]).
+//!
 //! Stats: `samples` counts depth tests; `bytes` is the sub-sample colour buffer (12 bytes), the
 //! sub-sample key buffer (8 bytes) per sub-sample, and the output image; phases `draw`, `filter`.
 
@@ -40,9 +47,10 @@ use std::fmt;
 use std::str::FromStr;
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 use super::edges::{self, SampleLattice, ShaderInterpolator};
-use super::point::DepthKey;
+use super::point::{BAND_ROWS, DepthKey, band_range, bin_by_band};
 use super::{RenderStats, Rendered, Renderer};
 use crate::filter::{DiscreteKernel, Filter};
 use crate::geometry::ScreenScene;
@@ -432,6 +440,14 @@ impl Renderer for SupersampleOptions {
     }
 
     fn render(&self, scene: &ScreenScene, filter: Filter) -> Rendered {
+        self.render_banded(scene, filter, BAND_ROWS)
+    }
+}
+
+impl SupersampleOptions {
+    /// [`Renderer::render`] with bands of `band_rows` pixel rows (at least 1); the image and
+    /// the stats other than times do not depend on `band_rows` or on the thread count.
+    pub fn render_banded(&self, scene: &ScreenScene, filter: Filter, band_rows: u32) -> Rendered {
         let mut stats = RenderStats::named(self.label_for(filter));
         if let SamplePattern::Grid(n) | SamplePattern::Jittered(n) = self.pattern
             && !(1..=MAX_GRID).contains(&n)
@@ -447,32 +463,55 @@ impl Renderer for SupersampleOptions {
         let mut colors = vec![scene.background; sub_count];
         let mut keys = vec![DepthKey::BACKGROUND; sub_count];
         let layers = self.pattern.layers(width, height);
+        let band_rows = band_rows.max(1);
 
         let samples = stats.time("draw", || {
-            let mut samples = 0u64;
-            for poly in &scene.polygons {
-                for layer in &layers {
-                    let shader = ShaderInterpolator::new(poly, &layer.lattice);
-                    let f = layer.fine;
-                    edges::walk(poly, &layer.lattice, |span| {
-                        samples += u64::from(span.len());
-                        let j = (layer.tj + layer.tile * (span.row / f)) as usize;
-                        let row_sample = layer.first_sample + (span.row % f) * f;
-                        let row_base = j * width as usize;
-                        shader.shade(span, |m, z, color| {
-                            let i = (layer.ti + layer.tile * (m / f)) as usize;
-                            let s = (row_sample + m % f) as usize;
-                            let idx = (row_base + i) * spp + s;
-                            let key = DepthKey::new(z, poly.id);
-                            if key < keys[idx] {
-                                keys[idx] = key;
-                                colors[idx] = color;
-                            }
-                        });
-                    });
-                }
-            }
-            samples
+            // Sub-samples lie within `reach` of their pixel centre: bin with that margin.
+            let reach = self
+                .pattern
+                .all_offsets()
+                .iter()
+                .fold(0.0f64, |r, &(x, y)| r.max(x.abs()).max(y.abs()));
+            let bins = bin_by_band(scene, band_rows, reach + 1.0);
+            let chunk = (band_rows as usize * width as usize * spp).max(1);
+            colors
+                .par_chunks_mut(chunk)
+                .zip(keys.par_chunks_mut(chunk))
+                .zip(bins.par_iter())
+                .enumerate()
+                .map(|(band, ((colors, keys), polys))| {
+                    let rows = band_range(band, band_rows, height);
+                    let first = rows.start as usize * width as usize;
+                    let mut samples = 0u64;
+                    for &k in polys {
+                        let poly = &scene.polygons[k as usize];
+                        for layer in &layers {
+                            let shader = ShaderInterpolator::new(poly, &layer.lattice);
+                            let f = layer.fine;
+                            edges::walk(poly, &layer.lattice, |span| {
+                                let j = layer.tj + layer.tile * (span.row / f);
+                                if !rows.contains(&j) {
+                                    return;
+                                }
+                                samples += u64::from(span.len());
+                                let row_sample = layer.first_sample + (span.row % f) * f;
+                                let row_base = j as usize * width as usize - first;
+                                shader.shade(span, |m, z, color| {
+                                    let i = (layer.ti + layer.tile * (m / f)) as usize;
+                                    let s = (row_sample + m % f) as usize;
+                                    let idx = (row_base + i) * spp + s;
+                                    let key = DepthKey::new(z, poly.id);
+                                    if key < keys[idx] {
+                                        keys[idx] = key;
+                                        colors[idx] = color;
+                                    }
+                                });
+                            });
+                        }
+                    }
+                    samples
+                })
+                .sum::<u64>()
         });
         stats.samples = samples;
 
@@ -481,26 +520,32 @@ impl Renderer for SupersampleOptions {
             let taps = self.filter_taps(filter);
             let t = self.pattern.tile();
             let (w, h) = (width as i64, height as i64);
-            for j in 0..height {
-                for i in 0..width {
-                    let class = ((j % t) * t + i % t) as usize;
-                    let mut acc = DVec3::ZERO;
-                    let mut weight = 0.0;
-                    for &(di, dj, s, wt) in &taps[class] {
-                        let (ni, nj) = (i as i64 + di as i64, j as i64 + dj as i64);
-                        if (0..w).contains(&ni) && (0..h).contains(&nj) {
-                            let idx = (nj as usize * width as usize + ni as usize) * spp;
-                            acc += wt * colors[idx + s as usize].as_dvec3();
-                            weight += wt;
+            image
+                .pixels
+                .par_chunks_mut((width as usize).max(1))
+                .enumerate()
+                .for_each(|(j, row)| {
+                    let j = j as u32;
+                    for (i, px) in (0..width).zip(row.iter_mut()) {
+                        let class = ((j % t) * t + i % t) as usize;
+                        let mut acc = DVec3::ZERO;
+                        let mut weight = 0.0;
+                        for &(di, dj, s, wt) in &taps[class] {
+                            let (ni, nj) = (i as i64 + di as i64, j as i64 + dj as i64);
+                            if (0..w).contains(&ni) && (0..h).contains(&nj) {
+                                let idx = (nj as usize * width as usize + ni as usize) * spp;
+                                acc += wt * colors[idx + s as usize].as_dvec3();
+                                weight += wt;
+                            }
+                        }
+                        // The weights of a pixel's own sub-samples are positive for every
+                        // pattern and filter here; the guard keeps a degenerate kernel from
+                        // dividing by 0.
+                        if weight > 0.0 {
+                            *px = (acc / weight).as_vec3();
                         }
                     }
-                    // The weights of a pixel's own sub-samples are positive for every pattern
-                    // and filter here; the guard keeps a degenerate kernel from dividing by 0.
-                    if weight > 0.0 {
-                        image.set(i, j, (acc / weight).as_vec3());
-                    }
-                }
-            }
+                });
         });
         stats.set_bytes(
             colors.len() * std::mem::size_of::<crate::scene::Rgb>()
