@@ -1,0 +1,100 @@
+//! Criterion benchmarks of every method on the scenes of issues 4, 5 and 9: `mesh-field`
+//! (1920×1080, about 200 000 triangles), `layers-20k` (1024², 20 000 triangles),
+//! `crow-parabolas` at 1024² (Crow Fig. 3) and `rounded-cube` at its default 256², each with
+//! the box filter, projection done once outside the timing. Methods: point, supersample/4
+//! (4×4 grid, kernel down-filter), records (defaults), scanline (16 sub-scanlines), priority.
+//!
+//! Stages of records (`records-stages/<scene>/<phase>`) are timed from the
+//! [`RenderStats::phases`](prefilter::raster::RenderStats) of each render (criterion's
+//! `iter_custom`): tag, draw and resolve (cull and count, two cheap passes, are in `--stats`).
+//!
+//! Kept short so that `cargo bench` ends in a few minutes on 2 cores: 10 samples of one
+//! iteration each (flat sampling), 1 s warm-up, 3 s measurement. Scanline is left out on
+//! `mesh-field` and `layers-20k`: its visible-segment search is quadratic in the spans on a
+//! sub-scanline, and these scenes have hundreds per line, so a render takes tens of seconds
+//! there (measured in the perf branch report); run it with `prefilter render --stats`.
+//! Rayon uses all cores; set `RAYON_NUM_THREADS` to pin the thread count.
+
+use std::time::Duration;
+
+use criterion::{BenchmarkId, Criterion, SamplingMode, criterion_group, criterion_main};
+use prefilter::filter::Filter;
+use prefilter::geometry::{ScreenScene, project};
+use prefilter::raster::Method;
+use prefilter::scene::patterns;
+
+/// (scene, width, height, whether scanline is run on it).
+const SCENES: [(&str, u32, u32, bool); 4] = [
+    ("mesh-field", 1920, 1080, false),
+    ("layers-20k", 1024, 1024, false),
+    ("crow-parabolas", 1024, 1024, true),
+    ("rounded-cube", 256, 256, true),
+];
+
+const METHODS: [&str; 5] = ["point", "supersample/4", "records", "scanline", "priority"];
+
+/// Phases of the records method.
+const RECORD_PHASES: [&str; 3] = ["tag", "draw", "resolve"];
+
+fn screen(name: &str, w: u32, h: u32) -> ScreenScene {
+    let p = patterns::find(name).expect("built-in scene");
+    project(&(p.build)(w, h, 0.0), w, h)
+}
+
+fn configure<'a>(
+    c: &'a mut Criterion,
+    name: &str,
+) -> criterion::BenchmarkGroup<'a, criterion::measurement::WallTime> {
+    let mut g = c.benchmark_group(name);
+    g.sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(3));
+    g
+}
+
+fn methods(c: &mut Criterion) {
+    for (name, w, h, scanline) in SCENES {
+        let s = screen(name, w, h);
+        let mut g = configure(c, &format!("{name}-{w}x{h}"));
+        for spec in METHODS {
+            if spec == "scanline" && !scanline {
+                continue;
+            }
+            let method: Method = spec.parse().expect("method spec");
+            g.bench_function(BenchmarkId::from_parameter(spec), |b| {
+                b.iter(|| method.render(&s, Filter::Box))
+            });
+        }
+        g.finish();
+    }
+}
+
+fn record_stages(c: &mut Criterion) {
+    let method: Method = "records".parse().expect("method spec");
+    for (name, w, h, _) in &SCENES[..2] {
+        let s = screen(name, *w, *h);
+        let mut g = configure(c, &format!("records-stages/{name}"));
+        for phase in RECORD_PHASES {
+            g.bench_function(BenchmarkId::from_parameter(phase), |b| {
+                b.iter_custom(|iters| {
+                    (0..iters)
+                        .map(|_| {
+                            let r = method.render(&s, Filter::Box);
+                            r.stats
+                                .phases
+                                .iter()
+                                .filter(|p| p.name == phase)
+                                .map(|p| p.time)
+                                .sum::<Duration>()
+                        })
+                        .sum()
+                })
+            });
+        }
+        g.finish();
+    }
+}
+
+criterion_group!(benches, methods, record_stages);
+criterion_main!(benches);

@@ -1,0 +1,187 @@
+//! The benchmark scenes (src/scene/patterns/bench.rs): they build and project with the stated
+//! polygon counts at their default sizes and scaled, nothing is degenerate, the height field
+//! is one continuous surface on shared vertices with smooth depth and colour, the floating
+//! objects are in front of it, and `layers-20k` has distinct depths and triangles of the
+//! stated size and shape.
+
+use std::collections::HashMap;
+
+use prefilter::geometry::{ScreenScene, project};
+use prefilter::scene::Scene;
+use prefilter::scene::patterns::{self, bench};
+
+fn build(name: &str, w: u32, h: u32) -> (Scene, ScreenScene) {
+    let p = patterns::find(name).unwrap_or_else(|| panic!("no pattern {name}"));
+    let scene = (p.build)(w, h, 0.0);
+    let screen = project(&scene, w, h);
+    (scene, screen)
+}
+
+/// Checks that projection dropped nothing: no culled, clipped, degenerate or split polygons.
+fn assert_clean(screen: &ScreenScene, what: &str) {
+    let s = &screen.stats;
+    assert_eq!(
+        (
+            s.culled,
+            s.near_clipped,
+            s.outside_depth_range,
+            s.degenerate,
+            s.triangulated
+        ),
+        (0, 0, 0, 0, 0),
+        "{what}: {s:?}"
+    );
+    assert_eq!(screen.polygons.len() as u64, s.input_polygons, "{what}");
+}
+
+#[test]
+fn mesh_field_has_about_200k_triangles_at_1080p_and_scales() {
+    for (w, h, lo, hi) in [
+        (1920, 1080, 195_000, 205_000),
+        (960, 540, 48_000, 52_500),
+        (256, 256, 5_500, 6_800),
+    ] {
+        let (scene, screen) = build("mesh-field", w, h);
+        let what = format!("mesh-field {w}x{h}");
+        assert_clean(&screen, &what);
+        let (nx, ny) = bench::field_grid(w, h);
+        let field = &scene.meshes[0];
+        assert_eq!(field.polygon_count(), 2 * (nx * ny) as usize, "{what}");
+        assert_eq!(field.positions.len(), ((nx + 1) * (ny + 1)) as usize);
+        assert!(
+            (lo..hi).contains(&field.polygon_count()),
+            "{what}: {nx}x{ny}"
+        );
+        assert_eq!(scene.meshes.len(), 1 + bench::FIELD_OBJECTS as usize);
+        let objects = bench::FIELD_OBJECTS * bench::PYRAMID_SIDES;
+        assert_eq!(
+            screen.polygons.len(),
+            field.polygon_count() + objects as usize
+        );
+        // Triangles of the field are cells of about (W·H / cells) px², halved; none tiny.
+        let cell = f64::from(w) * f64::from(h)
+            / f64::from(
+                (nx - 2 * bench::FIELD_MARGIN_CELLS) * (ny - 2 * bench::FIELD_MARGIN_CELLS),
+            );
+        for p in &screen.polygons {
+            assert_eq!(p.vertices.len(), 3, "{what}");
+            let a = p.area();
+            if p.surface == 0 {
+                assert!(
+                    (a - cell / 2.0).abs() < 0.05 * cell,
+                    "{what}: area {a} vs {cell}/2"
+                );
+            } else {
+                assert!(a > 0.1, "{what}: object triangle of {a} px²");
+            }
+        }
+    }
+}
+
+#[test]
+fn mesh_field_is_continuous_smooth_and_objects_float_in_front() {
+    let (w, h) = (640, 360);
+    let (scene, screen) = build("mesh-field", w, h);
+    // Every edge of the field is shared by exactly two of its triangles, except those on
+    // the outer border of the grid (off screen, by the margin).
+    let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut z_field = (f64::MAX, f64::MIN);
+    let mut z_objects = f64::MIN;
+    for p in &screen.polygons {
+        let n = p.vertices.len();
+        for k in 0..n {
+            let (a, b) = (p.vertices[k], p.vertices[(k + 1) % n]);
+            if p.surface == 0 {
+                *edges
+                    .entry((a.key.min(b.key), a.key.max(b.key)))
+                    .or_default() += 1;
+                z_field = (z_field.0.min(a.z), z_field.1.max(a.z));
+                // Smooth per-vertex depth and colour: neighbours differ little.
+                assert!((a.z - b.z).abs() < 2e-3, "depth step {}", (a.z - b.z).abs());
+                assert!((a.color - b.color).abs().max_element() < 0.05);
+            } else {
+                z_objects = z_objects.max(a.z);
+            }
+        }
+    }
+    let (nx, ny) = bench::field_grid(w, h);
+    let border = 2 * (nx + ny) as usize;
+    let shared = edges.values().filter(|&&c| c == 2).count();
+    assert_eq!(edges.values().filter(|&&c| c == 1).count(), border);
+    assert_eq!(shared, edges.len() - border);
+    assert!(edges.values().all(|&c| c <= 2));
+    // Depth really varies over the field, and colour with it.
+    assert!(z_field.1 - z_field.0 > 0.02, "{z_field:?}");
+    assert!(
+        z_objects < z_field.0,
+        "objects at {z_objects}, field from {}",
+        z_field.0
+    );
+    // Lit: the field's vertex normals are unit and shading varies.
+    let normals = scene.meshes[0].normals.as_ref().expect("vertex normals");
+    assert!(normals.iter().all(|n| (n.length() - 1.0).abs() < 1e-5));
+    let lum: Vec<f32> = screen
+        .polygons
+        .iter()
+        .filter(|p| p.surface == 0)
+        .map(|p| p.vertices[0].color.element_sum())
+        .collect();
+    let (lo, hi) = lum
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(a, b), &l| (a.min(l), b.max(l)));
+    assert!(hi - lo > 0.5, "shading range {lo}..{hi}");
+}
+
+#[test]
+fn layers_20k_has_20000_distinct_layers_of_the_stated_size() {
+    for (w, h, n) in [(1024, 1024, 20_000), (512, 512, 5_000), (300, 200, 1_144)] {
+        assert_eq!(bench::layers_count(w, h), n);
+        let (scene, screen) = build("layers-20k", w, h);
+        let what = format!("layers-20k {w}x{h}");
+        assert_clean(&screen, &what);
+        assert_eq!(screen.polygons.len(), n, "{what}");
+        assert_eq!(scene.meshes.len(), n, "{what}: one surface each");
+        let mut depths: Vec<f64> = Vec::with_capacity(n);
+        let (d0, d1) = bench::LAYER_DIAMETER_PX;
+        for p in &screen.polygons {
+            assert_eq!(p.vertices.len(), 3);
+            let z = p.vertices[0].z;
+            // Flat: one depth, one colour.
+            assert!(p.vertices.iter().all(|v| (v.z - z).abs() < 1e-6));
+            assert!(
+                p.color.is_constant() || p.vertices.iter().all(|v| v.color == p.vertices[0].color)
+            );
+            depths.push(z);
+            let pts = p.point_vec();
+            let side = |i: usize| (pts[i] - pts[(i + 1) % 3]).length();
+            let longest = (0..3).map(side).fold(0.0, f64::max);
+            // Inscribed in a circle of diameter d ∈ [3, 40] with every arc ≤ 2π/3 + 0.9.
+            assert!(
+                longest <= d1 + 1e-3 && longest >= d0 * 0.86,
+                "{what}: side {longest}"
+            );
+            for i in 0..3 {
+                let (u, v) = (pts[(i + 1) % 3] - pts[i], pts[(i + 2) % 3] - pts[i]);
+                let angle = u.angle_to(v).abs();
+                assert!(angle > 0.59, "{what}: angle {angle}");
+            }
+        }
+        let mut sorted = depths.clone();
+        sorted.sort_by(f64::total_cmp);
+        let min_gap = sorted
+            .windows(2)
+            .map(|p| p[1] - p[0])
+            .fold(f64::MAX, f64::min);
+        assert!(
+            min_gap > 0.5 * 0.96 / n as f64,
+            "{what}: depth gap {min_gap}"
+        );
+        assert!(sorted[0] > 0.02 - 1e-6 && sorted[n - 1] < 0.98 + 1e-6);
+        // Depth order is unrelated to drawing order: about half of consecutive pairs rise.
+        let rising = depths.windows(2).filter(|p| p[1] > p[0]).count();
+        assert!(
+            (rising as f64 / n as f64 - 0.5).abs() < 0.05,
+            "{what}: {rising}"
+        );
+    }
+}
