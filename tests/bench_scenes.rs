@@ -80,7 +80,9 @@ fn mesh_field_has_about_200k_triangles_at_1080p_and_scales() {
 
 #[test]
 fn mesh_field_is_continuous_smooth_and_objects_float_in_front() {
-    let (w, h) = (640, 360);
+    let (w, h) = bench::FIELD_SIZE;
+    let mut steps = (0.0f64, 0.0f32);
+    let mut colors = (glam::Vec3::MAX, glam::Vec3::MIN);
     let (scene, screen) = build("mesh-field", w, h);
     // Every edge of the field is shared by exactly two of its triangles, except those on
     // the outer border of the grid (off screen, by the margin).
@@ -97,13 +99,23 @@ fn mesh_field_is_continuous_smooth_and_objects_float_in_front() {
                     .or_default() += 1;
                 z_field = (z_field.0.min(a.z), z_field.1.max(a.z));
                 // Smooth per-vertex depth and colour: neighbours differ little.
-                assert!((a.z - b.z).abs() < 2e-3, "depth step {}", (a.z - b.z).abs());
-                assert!((a.color - b.color).abs().max_element() < 0.05);
+                steps.0 = steps.0.max((a.z - b.z).abs());
+                steps.1 = steps.1.max((a.color - b.color).abs().max_element());
+                colors = (colors.0.min(a.color), colors.1.max(a.color));
             } else {
                 z_objects = z_objects.max(a.z);
             }
         }
     }
+    // Smooth: the largest change along one edge is a small part of the range over the field.
+    let depth_range = z_field.1 - z_field.0;
+    let color_range = (colors.1 - colors.0).max_element();
+    println!(
+        "largest step along an edge: depth {} of {depth_range}, colour {} of {color_range}",
+        steps.0, steps.1
+    );
+    assert!(steps.0 < 0.04 * depth_range, "{steps:?}");
+    assert!(steps.1 < 0.1 * color_range, "{steps:?}");
     let (nx, ny) = bench::field_grid(w, h);
     let border = 2 * (nx + ny) as usize;
     let shared = edges.values().filter(|&&c| c == 2).count();
