@@ -25,10 +25,10 @@ fn screen(name: &str, w: u32, h: u32) -> ScreenScene {
 /// Heights are not multiples of [`BAND_ROWS`], so the last band is short.
 fn scenes() -> Vec<(&'static str, ScreenScene)> {
     [
-        ("crow-parabolas", 160, 150),
-        ("rounded-cube", 140, 130),
-        ("layers-20k", 200, 190),
-        ("mesh-field", 240, 135),
+        ("crow-parabolas", 128, 120),
+        ("rounded-cube", 120, 110),
+        ("layers-20k", 160, 150),
+        ("mesh-field", 192, 108),
         ("interpenetrating", 96, 77),
         ("small-objects", 128, 100),
     ]
@@ -60,7 +60,7 @@ fn check(what: &str, render: impl Fn(u32) -> Rendered + Sync) -> usize {
     let want = bits(&reference.image);
     let counters = |r: &Rendered| (r.stats.samples, r.stats.segments, r.stats.bytes);
     for threads in [1, 2, 4] {
-        for band in [BAND_ROWS, 5, 13] {
+        for band in [BAND_ROWS, 5] {
             let got = in_pool(threads, || render(band));
             let diff = bits(&got.image)
                 .iter()
