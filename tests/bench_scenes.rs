@@ -197,3 +197,97 @@ fn layers_20k_has_20000_distinct_layers_of_the_stated_size() {
         );
     }
 }
+
+/// CPU time of the calling thread, from `/proc/thread-self/schedstat` (Linux), so that the
+/// figures do not depend on how busy the machine is; `None` elsewhere.
+fn thread_cpu() -> Option<std::time::Duration> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: u64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(std::time::Duration::from_nanos(ns))
+}
+
+/// The issue-9 ratios, single-threaded CPU time (best of `runs`) per method and scene, with
+/// the phases of records and its bytes per pixel. Slow (tens of seconds): run with
+/// `cargo test --release --test bench_scenes -- --ignored --nocapture`.
+#[test]
+#[ignore = "measurement for the report: tens of seconds"]
+fn measure_method_ratios() {
+    use prefilter::filter::Filter;
+    use prefilter::raster::Method;
+    use prefilter::raster::Renderer;
+    use prefilter::raster::point::PointSampler;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    // Best of `runs` measurements, each of enough renders to take at least 200 ms (the CPU
+    // clock advances in scheduler ticks).
+    let time = |s: &ScreenScene,
+                render: &(dyn Fn(&ScreenScene) -> prefilter::raster::Rendered + Sync),
+                runs: usize| {
+        pool.install(|| {
+            let start = std::time::Instant::now();
+            let stats = render(s).stats;
+            let reps = (0.2 / start.elapsed().as_secs_f64())
+                .ceil()
+                .clamp(1.0, 1000.0) as usize;
+            let mut best = f64::MAX;
+            for _ in 0..runs {
+                let t0 = thread_cpu().expect("schedstat");
+                for _ in 0..reps {
+                    std::hint::black_box(render(s));
+                }
+                let dt = (thread_cpu().unwrap() - t0).as_secs_f64() * 1e3 / reps as f64;
+                best = best.min(dt);
+            }
+            (best, stats)
+        })
+    };
+    for (name, w, h, methods) in [
+        (
+            "mesh-field",
+            1920,
+            1080,
+            &["point", "supersample/4", "records", "priority"][..],
+        ),
+        (
+            "layers-20k",
+            1024,
+            1024,
+            &["point", "supersample/4", "records", "priority"][..],
+        ),
+        (
+            "crow-parabolas",
+            1024,
+            1024,
+            &["point", "supersample/4", "records", "priority", "scanline"][..],
+        ),
+        (
+            "rounded-cube",
+            256,
+            256,
+            &["point", "supersample/4", "records", "priority", "scanline"][..],
+        ),
+    ] {
+        let (_, s) = build(name, w, h);
+        let (single, _) = time(&s, &|s| PointSampler.render_banded(s, u32::MAX), 3);
+        let (point, _) = time(&s, &|s| PointSampler.render(s, Filter::Box), 3);
+        println!("{name} {w}x{h}: point {point:.1} ms CPU (one band: {single:.1} ms)");
+        for spec in &methods[1..] {
+            let m: Method = spec.parse().unwrap();
+            let runs = if *spec == "scanline" { 1 } else { 3 };
+            let (t, stats) = time(&s, &|s| m.render(s, Filter::Box), runs);
+            let phases: Vec<String> = stats
+                .phases
+                .iter()
+                .map(|p| format!("{} {:.1}", p.name, p.time.as_secs_f64() * 1e3))
+                .collect();
+            println!(
+                "  {spec}: {t:.1} ms = {:.2}x point, {:.1} B/px, phases [{}]",
+                t / point,
+                stats.bytes_per_pixel,
+                phases.join(", ")
+            );
+        }
+    }
+}

@@ -137,7 +137,7 @@ impl PointSampler {
 
 /// Pixel rows per band of the banded renderers (point, supersample, scanline). Fixed, so that
 /// the work split — and with it every floating-point sum — is the same for any thread count.
-pub const BAND_ROWS: u32 = 32;
+pub const BAND_ROWS: u32 = 64;
 
 /// The pixel rows `[b·band_rows, min((b + 1)·band_rows, height))` of band `b`.
 pub(crate) fn band_range(band: usize, band_rows: u32, height: u32) -> Range<u32> {

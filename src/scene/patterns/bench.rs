@@ -32,11 +32,11 @@ pub const FIELD_OBJECTS: u32 = 36;
 pub const PYRAMID_SIDES: u32 = 5;
 /// Screen depth of the field's mid-height.
 const FIELD_DEPTH_MID: f64 = 0.5;
-/// Relief of the field (world units of height per unit of `h`) as a fraction of the image's
-/// smaller side, so that its slopes (about 0.7–0.9 at most) do not change with the size.
-pub const FIELD_RELIEF: f64 = 0.08;
+/// Relief of the field: world units (pixels) of height per unit of `h`. With the waves'
+/// lengths fixed in pixels, the largest slopes are about 0.7–0.9.
+pub const FIELD_RELIEF: f64 = 86.4;
 
-/// Height `h ∈ [−1, 1]` of the field at `u = x/W`, `v = y/H` and time `t`, with its gradient
+/// Height `h ∈ [−1, 1]` of the field at `u = x/1920`, `v = y/1080` (pixels) and time `t`, with its gradient
 /// `(∂h/∂u, ∂h/∂v)`: three plane waves of amplitudes ½, 0.3, 0.2.
 fn height(u: f64, v: f64, t: f64) -> (f64, DVec2) {
     const WAVES: [(f64, f64, f64, f64); 3] = [
@@ -76,8 +76,9 @@ pub fn field_grid(width: u32, height: u32) -> (u32, u32) {
 /// `mesh-field`: a height field over the whole image and beyond it by
 /// [`FIELD_MARGIN_CELLS`], a grid of [`field_grid`] square-ish cells, each split into two
 /// triangles on shared vertex indices (one mesh, so the surface is continuous). The height is
-/// three plane waves ([`height`]); screen depth `z = 0.5 + d h` with `d = ρ min(W, H)/2000`
-/// (relief `ρ =` [`FIELD_RELIEF`], `d ≤ 0.2`); per-vertex normals are the
+/// three plane waves ([`height`]) whose lengths are fixed in pixels, so that a larger image
+/// shows more of the same landscape at the same density of triangles; screen depth
+/// `z = 0.5 + ρ h / 2000` (relief `ρ =` [`FIELD_RELIEF`] px); per-vertex normals are the
 /// analytic ones of the surface in world space and per-vertex colours run from moss green
 /// (low) to pale stone (high); the material is lit by the default light. `t` drifts the waves.
 ///
@@ -100,19 +101,20 @@ pub fn mesh_field(width: u32, height_px: u32, t: f64) -> Scene {
         let cell = DVec2::new(w / f64::from(inner_x), h / f64::from(inner_y));
         let m = f64::from(FIELD_MARGIN_CELLS);
         let z_mid = FIELD_DEPTH_MID;
-        let z_half = (FIELD_RELIEF * w.min(h) / 2000.0).min(0.2);
+        let z_half = FIELD_RELIEF / 2000.0;
+        let (fw, fh) = (f64::from(FIELD_SIZE.0), f64::from(FIELD_SIZE.1));
         let low = DVec3::new(0.18, 0.38, 0.12);
         let high = DVec3::new(0.78, 0.74, 0.66);
         let mut normals = Vec::with_capacity(((nx + 1) * (ny + 1)) as usize);
         for j in 0..=ny {
             for i in 0..=nx {
                 let p = (DVec2::new(f64::from(i), f64::from(j)) - m) * cell;
-                let (hv, grad) = height(p.x / w, p.y / h, t);
+                let (hv, grad) = height(p.x / fw, p.y / fh, t);
                 // World Z = 1000 − 2000 z = −2000 z_half h (+ const); X = x − W/2, Y = H/2 − y,
                 // so ∂Z/∂X = −2000 z_half ∂h/∂x and ∂Z/∂Y = +2000 z_half ∂h/∂y.
                 let k = 2000.0 * z_half;
-                let dzdx = -k * grad.x / w;
-                let dzdy = k * grad.y / h;
+                let dzdx = -k * grad.x / fw;
+                let dzdy = k * grad.y / fh;
                 normals.push(DVec3::new(-dzdx, -dzdy, 1.0).normalize().as_vec3());
                 let color = low.lerp(high, 0.5 * (hv + 1.0)).as_vec3();
                 mesh.push_colored_vertex(
