@@ -45,6 +45,9 @@ pub struct RenderStats {
     pub culls: u64,
     /// Records whose bounded storage overflowed (records).
     pub overflows: u64,
+    /// Records the geometric resolve handed to the mask resolve (piece budget exceeded or a
+    /// mask-only fragment; records).
+    pub resolve_fallbacks: u64,
     /// Visible segments on sub-scanlines (scanline).
     pub segments: u64,
     /// Bytes of working memory (framebuffers, depth, records, tags), measured from the
