@@ -140,6 +140,8 @@ impl FromStr for Method {
                         Some("intersections") => {
                             o.tags.intersections = parse_switch(spec, "intersections", v)?
                         }
+                        Some("resolve") => o.resolve = parse_value(spec, "resolve", v)?,
+                        Some("budget") => o.budget = parse_value(spec, "budget", v)?,
                         _ => return Err(unknown(k, v)),
                     }
                 }
@@ -186,7 +188,7 @@ impl Method {
             Method::Supersample(o) => format!("supersample/{}/weights={}", o.pattern, o.weights),
             Method::Scanline(o) => format!("scanline/{}", o.subscanlines),
             Method::Records(o) => format!(
-                "records/k={}/mask={}/depth={}/coverage={}/tagging={}/small={}/thin={}/intersections={}",
+                "records/k={}/mask={}/depth={}/coverage={}/tagging={}/small={}/thin={}/intersections={}/resolve={}/budget={}",
                 o.k,
                 o.mask_bits,
                 o.depth,
@@ -194,7 +196,9 @@ impl Method {
                 switch(o.tagging),
                 o.tags.small_area,
                 o.tags.thin_width,
-                switch(o.tags.intersections)
+                switch(o.tags.intersections),
+                o.resolve,
+                o.budget
             ),
             Method::Priority(o) => format!(
                 "priority/adjacency={}/coverage={}",
@@ -227,6 +231,8 @@ mod tests {
             "reference/exact/samples=256",
             "records",
             "records/k=2/mask=64/depth=center/coverage=table:64:4/tagging=off",
+            "records/resolve=masks",
+            "records/resolve=geometry/budget=16",
             "priority",
             "priority/adjacency",
         ] {

@@ -12,13 +12,16 @@
 //! 4. **draw** — each polygon once: Crow's conventional tiler for its untagged centre samples
 //!    (depth test into the z-buffer), the filtering tiler (Fig. 12) for its tagged footprint
 //!    pixels, each of which gets a [`Fragment`] (depth, colour, `F`, sub-sample mask);
-//! 5. **resolve** — per record, front to back ([`resolve`]).
+//! 5. **resolve** — per record, front to back: by sub-sample masks ([`resolve`]) or, with
+//!    [`ResolveMode::Geometry`], exactly by clipping the fragments' kept edges against each
+//!    other ([`geometry`]), with the mask resolve as the bounded fallback.
 //!
 //! The image does not depend on the order of the input polygons: ties are broken by keys
 //! derived from each polygon's own data, and the store's state is a function of the set of
 //! fragments (see [`store`]).
 
 pub mod fragment;
+pub mod geometry;
 pub mod resolve;
 pub mod store;
 
@@ -27,6 +30,7 @@ use std::fmt;
 use glam::DVec2;
 
 use self::fragment::{Fragment, ordered_bits};
+use self::geometry::{FragmentGeometry, GeometryScratch, edge_planes};
 use self::resolve::{SampleWeights, Scratch};
 use self::store::{PixelRank, RecordStore};
 use super::edges::{SampleLattice, walk};
@@ -35,8 +39,9 @@ use crate::coverage::tiler::FilterTiler;
 use crate::coverage::{Coverage, CoverageMode, MaskCoverage};
 use crate::filter::Filter;
 use crate::geometry::adjacency::Adjacency;
+use crate::geometry::clip::HalfPlane;
 use crate::geometry::tagging::{TagOptions, Tags};
-use crate::geometry::{ScreenPolygon, ScreenScene};
+use crate::geometry::{Plane, ScreenPolygon, ScreenScene};
 use crate::imaging::LinearImage;
 
 /// Which depth a fragment keeps.
@@ -70,6 +75,39 @@ impl std::str::FromStr for DepthMode {
     }
 }
 
+/// How a record's visibility is resolved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ResolveMode {
+    /// Sub-sample masks: exact `F` where unoccluded, mask fractions where fragments overlap
+    /// ([`resolve`]).
+    Masks,
+    /// Geometric fragments: visible regions by clipping, integrated exactly ([`geometry`]);
+    /// the mask resolve past the piece budget.
+    Geometry,
+}
+
+impl fmt::Display for ResolveMode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            ResolveMode::Masks => "masks",
+            ResolveMode::Geometry => "geometry",
+        })
+    }
+}
+
+impl std::str::FromStr for ResolveMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "masks" | "mask" => Ok(ResolveMode::Masks),
+            "geometry" => Ok(ResolveMode::Geometry),
+            _ => Err(format!(
+                "unknown resolve mode `{s}` (expected masks or geometry)"
+            )),
+        }
+    }
+}
+
 /// Knobs of the records method (the memory/accuracy trade-off), with accuracy-first defaults.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RecordsOptions {
@@ -86,6 +124,11 @@ pub struct RecordsOptions {
     pub tagging: bool,
     /// Small/thin polygon thresholds and interpenetration tagging.
     pub tags: TagOptions,
+    /// How records are resolved. Default [`ResolveMode::Geometry`].
+    pub resolve: ResolveMode,
+    /// Pieces the geometric resolve may make per record before it falls back to masks.
+    /// Default [`geometry::DEFAULT_PIECE_BUDGET`].
+    pub budget: u32,
 }
 
 impl RecordsOptions {
@@ -97,6 +140,8 @@ impl RecordsOptions {
         coverage: CoverageMode::Exact,
         tagging: true,
         tags: TagOptions::DEFAULT,
+        resolve: ResolveMode::Geometry,
+        budget: geometry::DEFAULT_PIECE_BUDGET,
     };
 }
 
@@ -133,19 +178,41 @@ struct PolygonSetup {
     dz: (f64, f64),
     /// Half the depth spread over a footprint: `(|a| + |b|) r`.
     spread: f64,
+    /// Canonical edge half-planes (geometric resolve only).
+    planes: Vec<HalfPlane>,
 }
 
 impl PolygonSetup {
-    fn new(poly: &ScreenPolygon, depth: DepthMode, r: f64) -> Self {
+    fn new(poly: &ScreenPolygon, depth: DepthMode, r: f64, geometric: bool) -> Self {
         let dz = match depth {
             DepthMode::Plane => (poly.depth.a, poly.depth.b),
             DepthMode::Center => (0.0, 0.0),
         };
+        let points = poly.point_vec();
         Self {
-            points: poly.point_vec(),
+            planes: if geometric {
+                edge_planes(&points)
+            } else {
+                Vec::new()
+            },
+            points,
             tie: tie_key(poly),
             dz,
             spread: (dz.0.abs() + dz.1.abs()) * r,
+        }
+    }
+
+    /// The depth plane the geometric resolve uses: the polygon's, or the constant centre
+    /// depth in [`DepthMode::Center`].
+    fn depth_plane(&self, poly: &ScreenPolygon, c: DVec2) -> Plane {
+        if self.dz == (0.0, 0.0) {
+            Plane {
+                a: 0.0,
+                b: 0.0,
+                c: poly.depth.at(c.x, c.y),
+            }
+        } else {
+            poly.depth
         }
     }
 
@@ -181,12 +248,13 @@ impl SampleWeights for MaskCoverage {
 impl Renderer for RecordsOptions {
     fn label(&self) -> String {
         format!(
-            "records k={} mask={} depth={} coverage={} tagging={}",
+            "records k={} mask={} depth={} coverage={} tagging={} resolve={}",
             self.k,
             self.mask_bits,
             self.depth,
             self.coverage,
-            if self.tagging { "on" } else { "off" }
+            if self.tagging { "on" } else { "off" },
+            self.resolve
         )
     }
 
@@ -197,6 +265,7 @@ impl Renderer for RecordsOptions {
         let r = filter.radius();
         let (w, h) = (scene.width, scene.height);
         let pixels = scene.pixel_count();
+        let geometric = self.resolve == ResolveMode::Geometry;
 
         let (tags, adjacency_bytes) = stats.time("tag", || {
             if self.tagging {
@@ -214,9 +283,12 @@ impl Renderer for RecordsOptions {
         let setups: Vec<PolygonSetup> = scene
             .polygons
             .iter()
-            .map(|p| PolygonSetup::new(p, self.depth, r))
+            .map(|p| PolygonSetup::new(p, self.depth, r, geometric))
             .collect();
         let mut store = RecordStore::new(rank.count(), masks.words());
+        if geometric {
+            store = store.with_geometry();
+        }
         let mut tiler = FilterTiler::new();
 
         // Cull: polygons covering whole footprints of tagged pixels.
@@ -267,6 +339,7 @@ impl Renderer for RecordsOptions {
         };
         let mut fragments = 0u64;
         let mut culls = 0u64;
+        let mut fallbacks = 0u64;
         stats.time("draw", || {
             for (poly, setup) in scene.polygons.iter().zip(&setups) {
                 let tie32 = setup.tie as u32 as u64;
@@ -310,6 +383,14 @@ impl Renderer for RecordsOptions {
                             masks.mask_edges_into(row.edges(), c, &mut mask);
                         }
                         fragments += 1;
+                        let geometry = geometric.then(|| {
+                            let depth = setup.depth_plane(poly, c);
+                            if interior {
+                                FragmentGeometry::full(depth)
+                            } else {
+                                FragmentGeometry::new(&setup.points, &setup.planes, depth, c, r)
+                            }
+                        });
                         store.insert(
                             rec,
                             Fragment {
@@ -324,6 +405,7 @@ impl Renderer for RecordsOptions {
                                 polygon: poly.id,
                             },
                             &mask,
+                            geometry.as_ref(),
                         );
                     }
                 });
@@ -338,13 +420,36 @@ impl Renderer for RecordsOptions {
                 pixels: color,
             };
             let mut scratch = Scratch::default();
+            let mut geometry_scratch = GeometryScratch::default();
             let per_sample = self.depth == DepthMode::Plane;
             for (rec, k) in rank.pixels().enumerate() {
                 let (frags, frag_masks) = store.fragments(rec as u32);
+                let tail = store.tail(rec as u32);
+                if geometric {
+                    let c = pixel_centre((k % w as usize) as u32, (k / w as usize) as u32);
+                    match geometry::resolve(
+                        frags,
+                        store.geometry(rec as u32),
+                        frag_masks,
+                        tail,
+                        &masks,
+                        filter,
+                        c,
+                        self.budget as usize,
+                        scene.background,
+                        &mut geometry_scratch,
+                    ) {
+                        Ok(colour) => {
+                            image.pixels[k] = colour;
+                            continue;
+                        }
+                        Err(_) => fallbacks += 1,
+                    }
+                }
                 image.pixels[k] = resolve::resolve(
                     frags,
                     frag_masks,
-                    store.tail(rec as u32),
+                    tail,
                     &masks,
                     per_sample,
                     scene.background,
@@ -358,6 +463,7 @@ impl Renderer for RecordsOptions {
         stats.tail_folds = store.tail_folds;
         stats.culls = culls;
         stats.overflows = store.overflows();
+        stats.resolve_fallbacks = fallbacks;
         stats.samples = (pixels as u64).saturating_sub(stats.tagged_pixels);
         stats.set_bytes(
             std::mem::size_of_val(depth.as_slice())

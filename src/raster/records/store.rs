@@ -12,11 +12,17 @@
 //! fragments" and the tail "every other visible fragment" — both functions of the set of
 //! fragments alone — and the tail's sums are integers (fixed point), so the final state is
 //! the same for every order of the input polygons.
+//!
+//! With the geometric resolve ([`RecordStore::with_geometry`]) every slot also holds a
+//! [`FragmentGeometry`] (its crossing half-planes and depth plane, a fixed block of
+//! [`MAX_PLANES`](super::geometry::MAX_PLANES) half-planes per slot), moved with its fragment;
+//! folded fragments leave theirs behind (the tail keeps masks only).
 
 use bitvec::vec::BitVec;
 use glam::Vec3;
 
 use super::fragment::{FixedSum, Fragment};
+use super::geometry::FragmentGeometry;
 
 /// Index of a record (the rank of its pixel among the tagged pixels).
 pub type RecordId = u32;
@@ -120,6 +126,10 @@ pub struct RecordStore {
     len: Vec<u8>,
     fragments: Vec<Fragment>,
     masks: Vec<u64>,
+    /// Keep a [`FragmentGeometry`] per slot.
+    keep_geometry: bool,
+    /// One per slot when `keep_geometry`, else empty.
+    geometry: Vec<FragmentGeometry>,
     /// Tail index per record, or `NO_TAIL`.
     tail_of: Vec<u32>,
     tails: Vec<Tail>,
@@ -139,11 +149,19 @@ impl RecordStore {
             len: Vec::new(),
             fragments: Vec::new(),
             masks: Vec::new(),
+            keep_geometry: false,
+            geometry: Vec::new(),
             tail_of: Vec::new(),
             tails: Vec::new(),
             tail_masks: Vec::new(),
             tail_folds: 0,
         }
+    }
+
+    /// Also keeps the geometry of every kept fragment (call before [`Self::allocate`]).
+    pub fn with_geometry(mut self) -> Self {
+        self.keep_geometry = true;
+        self
     }
 
     /// Number of records.
@@ -188,12 +206,22 @@ impl RecordStore {
         self.len = vec![0; counts.len()];
         self.fragments = vec![Fragment::default(); acc as usize];
         self.masks = vec![0; acc as usize * self.mask_words];
+        if self.keep_geometry {
+            self.geometry = vec![FragmentGeometry::default(); acc as usize];
+        }
     }
 
     /// Draw pass: adds a visible fragment to record `r`. The kept slots stay sorted by
     /// [`Fragment::order`]; when they are full, the farther of the farthest kept fragment and
-    /// the new one is folded into the tail.
-    pub fn insert(&mut self, r: RecordId, frag: Fragment, mask: &[u64]) {
+    /// the new one is folded into the tail. `geometry` is kept when the store keeps geometry
+    /// (and must then be given).
+    pub fn insert(
+        &mut self,
+        r: RecordId,
+        frag: Fragment,
+        mask: &[u64],
+        geometry: Option<&FragmentGeometry>,
+    ) {
         let r = r as usize;
         let start = self.start[r] as usize;
         let cap = self.start[r + 1] as usize - start;
@@ -213,13 +241,20 @@ impl RecordStore {
         }
         let len = self.len[r] as usize;
         let mut pos = len;
+        let keep = self.keep_geometry;
         while pos > 0 && self.fragments[start + pos - 1].order() > frag.order() {
             self.fragments[start + pos] = self.fragments[start + pos - 1];
+            if keep {
+                self.geometry[start + pos] = self.geometry[start + pos - 1];
+            }
             self.masks
                 .copy_within((start + pos - 1) * w..(start + pos) * w, (start + pos) * w);
             pos -= 1;
         }
         self.fragments[start + pos] = frag;
+        if keep {
+            self.geometry[start + pos] = *geometry.expect("the store keeps geometry");
+        }
         self.masks[(start + pos) * w..(start + pos + 1) * w].copy_from_slice(mask);
         self.len[r] += 1;
     }
@@ -256,6 +291,17 @@ impl RecordStore {
         )
     }
 
+    /// The geometry of the kept fragments of record `r`, beside [`Self::fragments`] (empty
+    /// when the store keeps no geometry).
+    pub fn geometry(&self, r: RecordId) -> &[FragmentGeometry] {
+        if !self.keep_geometry {
+            return &[];
+        }
+        let r = r as usize;
+        let start = self.start[r] as usize;
+        &self.geometry[start..start + self.len[r] as usize]
+    }
+
     /// The tail of record `r` and the union of its fragments' masks, if it overflowed.
     pub fn tail(&self, r: RecordId) -> Option<(&Tail, &[u64])> {
         let t = self.tail_of[r as usize] as usize;
@@ -281,6 +327,7 @@ impl RecordStore {
             + size_of_val(self.len.as_slice())
             + size_of_val(self.fragments.as_slice())
             + size_of_val(self.masks.as_slice())
+            + size_of_val(self.geometry.as_slice())
             + size_of_val(self.tail_of.as_slice())
             + size_of_val(self.tails.as_slice())
             + size_of_val(self.tail_masks.as_slice())

@@ -1,0 +1,473 @@
+//! Geometric fragments and the exact resolve (`resolve=geometry`, DESIGN §7 "Geometric
+//! fragments"; issue 8): visibility inside a record by clipping instead of counting mask bits.
+//!
+//! **Fragments keep their edges.** For a convex polygon `P` and the filter footprint
+//! `Φ = [cx − r, cx + r]²`, `P ∩ Φ = Φ ∩ ⋂ H_e` over the edges `e` of `P` that meet the open
+//! footprint (if a point of `Φ ∩ ⋂ H_e` lay outside `P`, the segment to it from an interior
+//! point of `P ∩ Φ` would leave `P` through an edge inside `Φ`). A [`FragmentGeometry`] keeps
+//! those half-planes — at most [`MAX_PLANES`]; a fragment with more marks itself mask-only —
+//! and its depth plane. A fragment covering the whole footprint keeps none.
+//!
+//! **Precision.** Half-planes and depth planes are `f64` in absolute pixel coordinates: the
+//! exact evaluator takes absolute coordinates, an `f32` line at coordinate 4096 would be off
+//! by `2⁻¹²` px (an area error of that order per edge pixel, far above the 1e-6 target), and
+//! `f64` keeps it near `10⁻¹²` px. The cost is 24 bytes per half-plane, counted in
+//! `RenderStats::bytes`.
+//!
+//! **Shared edges are bit-identical.** [`edge_planes`] builds the half-plane of every edge
+//! from its endpoints in a canonical (lexicographic) order and flips it when the polygon runs
+//! the other way, so the two polygons of a shared edge hold exact negations of each other.
+//! Negation is exact and IEEE rounding is symmetric, so every clip against the two sides
+//! classifies each vertex oppositely and computes the same crossing points.
+//!
+//! **The resolve.** Per record, each fragment `j`'s visible region is
+//! `V_j = R_j − ⋃_{i ≠ j} (R_i ∩ D_ij)`, where `R_i = Φ ∩ (i's half-planes)` and `D_ij` is
+//! where `i` is nearer than `j`: everything when `i`'s depth plane is nearer over the overlap
+//! of the two regions' bounds, nothing when farther, and when the planes cross there, the
+//! half-plane `(z_i − z_j)(x, y) ≤ 0` — the line where they interpenetrate, built once per
+//! pair so that `D_ji` is its exact flip. Depths within [`DEPTH_EPSILON`] everywhere tie, and
+//! the tie goes to the fragment first in the record's order (the polygon-derived key, as in
+//! the store). Because `D_ij ∪ D_ji` is the whole plane, the `V_j` are disjoint; cyclic
+//! overlaps need no global order. Each subtraction of a convex region (a list of half-planes)
+//! from a convex piece clips the piece against each half-plane in turn, keeping the part
+//! outside as a new piece (`geometry::clip`), so `V_j` is a list of disjoint convex pieces, each
+//! integrated with the exact evaluator (§5, [`exact::coverage`]) — exact for every kernel and
+//! any footprint width. A fragment that nothing nearer touches keeps its `F`.
+//!
+//! **Near-parallel and coincident edges** (the rule that keeps pieces from overlapping):
+//! vertices are classified by the exact sign of the half-plane (no tolerance), with points on
+//! the line belonging to both sides, so a clip splits a piece into two polygons that share
+//! their cut exactly; a piece wholly on one side is kept or passed whole without clipping;
+//! a half-plane equal (bit for bit) to one of the piece's own fragment's half-planes is
+//! skipped, and its exact flip removes the piece whole — so the pieces of two polygons across a
+//! shared edge are exactly complementary, with no sliver at the edge. Distinct near-parallel
+//! lines are clipped as given: the thin piece between them is real area.
+//!
+//! **Bounded work.** The pieces made per record are counted; past the budget (or with a
+//! mask-only fragment) the record falls back to the mask resolve ([`super::resolve`]) and the
+//! render counts it in `RenderStats::resolve_fallbacks`.
+//!
+//! **The tail** (fragments beyond `K`) has masks only. It resolves after the geometric part by
+//! the mask rule — its `F` times the weighted fraction of its OR-ed mask that no kept
+//! fragment's mask covers — capped at the weight the kept fragments left over, so the visible
+//! weights never exceed the footprint's. The background takes what remains, `1 − Σ`.
+
+use glam::{DVec2, Vec3};
+
+use super::fragment::Fragment;
+use super::resolve::SampleWeights;
+use super::store::Tail;
+use crate::coverage::exact;
+use crate::filter::Filter;
+use crate::geometry::Plane;
+use crate::geometry::clip::{self, HalfPlane};
+
+/// Most half-planes a geometric fragment keeps (a triangle needs at most three; a quad
+/// smaller than the footprint four).
+pub const MAX_PLANES: usize = 4;
+
+/// Default budget of pieces per record before the resolve falls back to masks.
+pub const DEFAULT_PIECE_BUDGET: u32 = 256;
+
+/// Depths closer than this everywhere over an overlap are equal (as in the reference).
+pub const DEPTH_EPSILON: f64 = 1e-12;
+
+/// `len` of a mask-only fragment.
+const MASK_ONLY: u8 = u8::MAX;
+
+const NO_PLANE: HalfPlane = HalfPlane {
+    normal: DVec2::ZERO,
+    offset: 0.0,
+};
+
+/// The inner half-plane of every edge `i → i+1` of a convex positive-area polygon, built from
+/// the endpoints in lexicographic order and flipped when the edge runs the other way, so that
+/// a shared edge gives exact negations from its two polygons.
+pub fn edge_planes(points: &[DVec2]) -> Vec<HalfPlane> {
+    let n = points.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (points[i], points[(i + 1) % n]);
+            if (a.x, a.y) <= (b.x, b.y) {
+                HalfPlane::inside_of_edge(a, b)
+            } else {
+                HalfPlane::inside_of_edge(b, a).flipped()
+            }
+        })
+        .collect()
+}
+
+/// The geometry a fragment keeps: its depth plane and the half-planes of its polygon's edges
+/// that meet the footprint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FragmentGeometry {
+    /// Depth `z = a·x + b·y + c`, absolute pixel coordinates.
+    pub depth: Plane,
+    planes: [HalfPlane; MAX_PLANES],
+    len: u8,
+}
+
+impl Default for FragmentGeometry {
+    fn default() -> Self {
+        Self {
+            depth: Plane::default(),
+            planes: [NO_PLANE; MAX_PLANES],
+            len: 0,
+        }
+    }
+}
+
+impl FragmentGeometry {
+    /// The geometry of a polygon with vertices `points` and edge half-planes `planes`
+    /// ([`edge_planes`]) at the footprint of radius `r` around `center`: keeps the half-planes
+    /// whose boundary line crosses the open footprint and whose edge's bounds meet it (a
+    /// superset of the edges that meet it, so still exact). More than [`MAX_PLANES`]: mask-only.
+    pub fn new(
+        points: &[DVec2],
+        planes: &[HalfPlane],
+        depth: Plane,
+        center: DVec2,
+        r: f64,
+    ) -> Self {
+        let mut g = Self {
+            depth,
+            ..Self::default()
+        };
+        let (lo, hi) = (center - r, center + r);
+        let corners = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];
+        let n = points.len();
+        for (i, h) in planes.iter().enumerate() {
+            let (a, b) = (points[i], points[(i + 1) % n]);
+            let (emin, emax) = (a.min(b), a.max(b));
+            if emax.x <= lo.x || emin.x >= hi.x || emax.y <= lo.y || emin.y >= hi.y {
+                continue;
+            }
+            let (mut below, mut above) = (false, false);
+            for c in corners {
+                let e = h.eval(c);
+                below |= e < 0.0;
+                above |= e > 0.0;
+            }
+            if !(below && above) {
+                continue;
+            }
+            if g.len as usize == MAX_PLANES {
+                g.len = MASK_ONLY;
+                return g;
+            }
+            g.planes[g.len as usize] = *h;
+            g.len += 1;
+        }
+        g
+    }
+
+    /// A fragment covering the whole footprint (no half-planes).
+    pub fn full(depth: Plane) -> Self {
+        Self {
+            depth,
+            ..Self::default()
+        }
+    }
+
+    /// True when the polygon had more crossing edges than [`MAX_PLANES`].
+    pub fn is_mask_only(&self) -> bool {
+        self.len == MASK_ONLY
+    }
+
+    /// The kept half-planes (empty for a full or mask-only fragment).
+    pub fn planes(&self) -> &[HalfPlane] {
+        if self.is_mask_only() {
+            &[]
+        } else {
+            &self.planes[..self.len as usize]
+        }
+    }
+}
+
+/// Why a record could not be resolved geometrically.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fallback {
+    /// A fragment had more crossing edges than [`MAX_PLANES`].
+    MaskOnly,
+    /// The piece budget was exceeded.
+    Budget,
+}
+
+/// How fragment `i` relates to fragment `j` over their overlap.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Relation {
+    /// `i` hides nothing of `j` (farther, or their regions' bounds do not overlap).
+    None,
+    /// `i` is nearer wherever they overlap.
+    Front,
+    /// `i` is nearer inside this half-plane.
+    Split(HalfPlane),
+}
+
+/// Reusable buffers for [`visible_weights`] and [`resolve`].
+#[derive(Default)]
+pub struct GeometryScratch {
+    /// Region vertices of every fragment, `region_start[j]..region_start[j + 1]`.
+    region: Vec<DVec2>,
+    region_start: Vec<usize>,
+    bounds: Vec<(DVec2, DVec2)>,
+    relation: Vec<Relation>,
+    pieces: Vec<Vec<DVec2>>,
+    next: Vec<Vec<DVec2>>,
+    spare: Vec<Vec<DVec2>>,
+    rest: Vec<DVec2>,
+    tmp: Vec<DVec2>,
+    weights: Vec<f64>,
+    covered: Vec<u64>,
+}
+
+impl GeometryScratch {
+    fn take(&mut self) -> Vec<DVec2> {
+        let mut v = self.spare.pop().unwrap_or_default();
+        v.clear();
+        v
+    }
+}
+
+/// The filter weight of the visible region of each fragment of a record (`fragments` sorted
+/// nearest first, `geometry` beside them), with the footprint of `filter` at `center`. At most
+/// `budget` pieces are made.
+pub fn visible_weights<'s>(
+    fragments: &[Fragment],
+    geometry: &[FragmentGeometry],
+    filter: Filter,
+    center: DVec2,
+    budget: usize,
+    s: &'s mut GeometryScratch,
+) -> Result<&'s [f64], Fallback> {
+    let n = fragments.len();
+    debug_assert_eq!(geometry.len(), n);
+    if geometry.iter().any(FragmentGeometry::is_mask_only) {
+        return Err(Fallback::MaskOnly);
+    }
+    let r = filter.radius();
+    let footprint = clip::rect(center.x - r, center.y - r, center.x + r, center.y + r);
+
+    // Regions R_j = Φ ∩ planes, and their bounds.
+    s.region.clear();
+    s.region_start.clear();
+    s.bounds.clear();
+    for g in geometry {
+        s.region_start.push(s.region.len());
+        s.rest.clear();
+        s.rest.extend_from_slice(&footprint);
+        for &h in g.planes() {
+            clip::clip_into(&s.rest, h, &mut s.tmp);
+            std::mem::swap(&mut s.rest, &mut s.tmp);
+        }
+        s.region.extend_from_slice(&s.rest);
+        s.bounds.push(bounds(&s.rest));
+    }
+    s.region_start.push(s.region.len());
+
+    // Pairwise relations: relation[i * n + j] says where i hides j.
+    s.relation.clear();
+    s.relation.resize(n * n, Relation::None);
+    for i in 0..n {
+        for j in i + 1..n {
+            let (a, b) = (s.bounds[i], s.bounds[j]);
+            let lo = a.0.max(b.0);
+            let hi = a.1.min(b.1);
+            if lo.x >= hi.x || lo.y >= hi.y {
+                continue;
+            }
+            let (zi, zj) = (geometry[i].depth, geometry[j].depth);
+            let d = Plane {
+                a: zi.a - zj.a,
+                b: zi.b - zj.b,
+                c: zi.c - zj.c,
+            };
+            let corners = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];
+            let (mut dmin, mut dmax) = (f64::INFINITY, f64::NEG_INFINITY);
+            for p in corners {
+                let v = d.at(p.x, p.y);
+                dmin = dmin.min(v);
+                dmax = dmax.max(v);
+            }
+            let (ij, ji) = if dmax <= DEPTH_EPSILON && dmin >= -DEPTH_EPSILON {
+                // Equal depth: the first in the record's order is in front.
+                (Relation::Front, Relation::None)
+            } else if dmax <= 0.0 {
+                (Relation::Front, Relation::None)
+            } else if dmin >= 0.0 {
+                (Relation::None, Relation::Front)
+            } else {
+                let h = HalfPlane {
+                    normal: DVec2::new(d.a, d.b),
+                    offset: -d.c,
+                };
+                (Relation::Split(h), Relation::Split(h.flipped()))
+            };
+            s.relation[i * n + j] = ij;
+            s.relation[j * n + i] = ji;
+        }
+    }
+
+    // Visible pieces of each fragment: its region minus the parts of others nearer than it.
+    s.weights.clear();
+    let mut made = 0usize;
+    for j in 0..n {
+        let own = geometry[j].planes();
+        let (r0, r1) = (s.region_start[j], s.region_start[j + 1]);
+        if r1 - r0 < 3 {
+            s.weights.push(0.0);
+            continue;
+        }
+        let mut first = s.take();
+        first.extend_from_slice(&s.region[r0..r1]);
+        let mut pieces = std::mem::take(&mut s.pieces);
+        pieces.push(first);
+        let mut touched = false;
+        for i in 0..n {
+            let split = match s.relation[i * n + j] {
+                Relation::None => continue,
+                Relation::Front => None,
+                Relation::Split(h) => Some(h),
+            };
+            if s.region_start[i + 1] - s.region_start[i] < 3 {
+                continue;
+            }
+            let mut next = std::mem::take(&mut s.next);
+            for piece in pieces.drain(..) {
+                let planes = geometry[i].planes().iter().copied().chain(split);
+                let whole = subtract(piece, planes, own, &mut next, s);
+                touched |= !whole;
+                made += next.len();
+            }
+            pieces = next;
+            s.next = Vec::new();
+            if made > budget {
+                s.spare.append(&mut pieces);
+                s.pieces = pieces;
+                return Err(Fallback::Budget);
+            }
+            if pieces.is_empty() {
+                break;
+            }
+        }
+        let weight = if touched {
+            pieces
+                .iter()
+                .map(|p| exact::coverage(p, filter, center))
+                .sum()
+        } else {
+            f64::from(fragments[j].coverage)
+        };
+        s.weights.push(weight);
+        s.spare.append(&mut pieces);
+        s.pieces = pieces;
+    }
+    Ok(&s.weights)
+}
+
+/// Subtracts the convex region `⋂ planes` from `piece` (a subset of the region bounded by
+/// `own`), pushing the disjoint convex pieces left into `out`. Returns true when the piece
+/// came through whole (it does not meet the region).
+fn subtract(
+    piece: Vec<DVec2>,
+    planes: impl Iterator<Item = HalfPlane>,
+    own: &[HalfPlane],
+    out: &mut Vec<Vec<DVec2>>,
+    s: &mut GeometryScratch,
+) -> bool {
+    let mut rest = piece;
+    let mut cut = false;
+    for h in planes {
+        if own.contains(&h) {
+            continue; // the piece lies inside h already
+        }
+        let flipped = h.flipped();
+        let (mut inside, mut outside) = (true, true);
+        if !own.contains(&flipped) {
+            for &p in &rest {
+                let e = h.eval(p);
+                inside &= e <= 0.0;
+                outside &= e >= 0.0;
+            }
+        } else {
+            inside = false;
+        }
+        if inside {
+            continue;
+        }
+        if outside {
+            out.push(rest);
+            return !cut;
+        }
+        let mut part = s.take();
+        clip::clip_into(&rest, flipped, &mut part);
+        if part.len() >= 3 && clip::signed_area(&part) > 0.0 {
+            out.push(part);
+        } else {
+            s.spare.push(part);
+        }
+        clip::clip_into(&rest, h, &mut s.tmp);
+        std::mem::swap(&mut rest, &mut s.tmp);
+        cut = true;
+        if rest.is_empty() {
+            s.spare.push(rest);
+            return false;
+        }
+    }
+    // What is left lies inside the region: hidden.
+    s.spare.push(rest);
+    false
+}
+
+fn bounds(points: &[DVec2]) -> (DVec2, DVec2) {
+    points.iter().fold(
+        (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    )
+}
+
+/// Resolves one record geometrically to a linear colour, or says why it cannot: kept
+/// fragments by [`visible_weights`], then the tail by the mask rule (module docs), then the
+/// background with the weight left over.
+#[allow(clippy::too_many_arguments)]
+pub fn resolve(
+    fragments: &[Fragment],
+    geometry: &[FragmentGeometry],
+    masks: &[u64],
+    tail: Option<(&Tail, &[u64])>,
+    samples: &impl SampleWeights,
+    filter: Filter,
+    center: DVec2,
+    budget: usize,
+    background: Vec3,
+    s: &mut GeometryScratch,
+) -> Result<Vec3, Fallback> {
+    let weights = visible_weights(fragments, geometry, filter, center, budget, s)?;
+    let mut color = Vec3::ZERO;
+    let mut taken = 0.0f64;
+    for (f, &w) in fragments.iter().zip(weights) {
+        color += f.color * w as f32;
+        taken += w;
+    }
+    // ∫h = 1 over the footprint (DESIGN §4).
+    let total = 1.0f64;
+    if let Some((t, tail_mask)) = tail {
+        let wm = samples.weight(tail_mask);
+        if wm > 0.0 {
+            let w = samples.words();
+            s.covered.clear();
+            s.covered.extend_from_slice(tail_mask);
+            for m in masks.chunks_exact(w) {
+                for (c, m) in s.covered.iter_mut().zip(m) {
+                    *c &= !m;
+                }
+            }
+            let weight = (t.coverage.value() * samples.weight(&s.covered) / wm)
+                .min(total - taken)
+                .max(0.0);
+            color += t.color() * weight as f32;
+            taken += weight;
+        }
+    }
+    Ok(color + background * (total - taken) as f32)
+}
