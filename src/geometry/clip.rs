@@ -142,12 +142,13 @@ pub fn intersect(a: &[DVec2], b: &[DVec2]) -> Vec<DVec2> {
 }
 
 /// `a − b` for convex polygons as disjoint convex pieces (at most one per edge of `b`):
-/// piece `k` is `a` inside edges `0..k` of `b` and outside edge `k`.
+/// piece `k` is `a` inside edges `0..k` of `b` and outside edge `k`. Repeated vertices of `b`
+/// (which clipping can leave) are no edges and are skipped.
 pub fn subtract(a: &[DVec2], b: &[DVec2]) -> Vec<Vec<DVec2>> {
     let mut pieces = Vec::new();
     let mut rest = a.to_vec();
     let mut tmp = Vec::new();
-    for h in half_planes(b) {
+    for h in half_planes(b).into_iter().filter(|h| h.normal != DVec2::ZERO) {
         if rest.is_empty() {
             break;
         }
@@ -183,6 +184,19 @@ mod tests {
         let area: f64 = pieces.iter().map(|p| signed_area(p)).sum();
         assert!((area - (16.0 - 2.0)).abs() < 1e-12);
         assert!(pieces.iter().all(|p| is_convex(p)));
+    }
+
+    #[test]
+    fn a_repeated_vertex_in_the_subtrahend_adds_no_piece() {
+        let a = rect(0.0, 0.0, 1.0, 1.0);
+        let b = [
+            DVec2::new(1.0, 1.0),
+            DVec2::new(0.5, 0.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(1.0, 1.0),
+        ];
+        let area: f64 = subtract(&a, &b).iter().map(|p| signed_area(p)).sum();
+        assert!((area - 0.75).abs() < 1e-12, "{area}");
     }
 
     #[test]

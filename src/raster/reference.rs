@@ -987,7 +987,8 @@ fn separated(a: &[DVec2], b: &[DVec2]) -> bool {
         (0..p.len()).any(|i| {
             let h = HalfPlane::inside_of_edge(p[i], p[(i + 1) % p.len()]);
             let tol = SEPARATION_TOLERANCE * h.normal.length();
-            q.iter().all(|&v| h.eval(v) >= -tol)
+            // A repeated vertex (which clipping can leave) is no edge and separates nothing.
+            h.normal != DVec2::ZERO && q.iter().all(|&v| h.eval(v) >= -tol)
         })
     };
     one_way(a, b) || one_way(b, a)
