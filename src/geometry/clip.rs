@@ -148,7 +148,10 @@ pub fn subtract(a: &[DVec2], b: &[DVec2]) -> Vec<Vec<DVec2>> {
     let mut pieces = Vec::new();
     let mut rest = a.to_vec();
     let mut tmp = Vec::new();
-    for h in half_planes(b).into_iter().filter(|h| h.normal != DVec2::ZERO) {
+    for h in half_planes(b)
+        .into_iter()
+        .filter(|h| h.normal != DVec2::ZERO)
+    {
         if rest.is_empty() {
             break;
         }

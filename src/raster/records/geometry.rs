@@ -74,6 +74,8 @@ pub const DEPTH_EPSILON: f64 = 1e-12;
 
 /// `len` of a mask-only fragment.
 const MASK_ONLY: u8 = u8::MAX;
+/// `len` of a fragment whose region is empty (its `F` is rounding noise).
+const EMPTY: u8 = u8::MAX - 1;
 
 const NO_PLANE: HalfPlane = HalfPlane {
     normal: DVec2::ZERO,
@@ -120,8 +122,12 @@ impl Default for FragmentGeometry {
 impl FragmentGeometry {
     /// The geometry of a polygon with vertices `points` and edge half-planes `planes`
     /// ([`edge_planes`]) at the footprint of radius `r` around `center`: keeps the half-planes
-    /// whose boundary line crosses the open footprint and whose edge's bounds meet it (a
-    /// superset of the edges that meet it, so still exact). More than [`MAX_PLANES`]: mask-only.
+    /// whose boundary line crosses the open footprint and whose edge's bounds meet the closed
+    /// one (a superset of the edges that meet the footprint, so still exact when the polygon
+    /// meets the open footprint). Whether it does is decided first by separating axes (the
+    /// footprint's sides against the polygon's bounds, then every edge line): a separated
+    /// polygon — whose `F` can only be rounding noise — gets the empty region. More than
+    /// [`MAX_PLANES`] crossing edges: mask-only.
     pub fn new(
         points: &[DVec2],
         planes: &[HalfPlane],
@@ -134,26 +140,35 @@ impl FragmentGeometry {
             ..Self::default()
         };
         let (lo, hi) = (center - r, center + r);
+        let (plo, phi) = bounds(points);
+        if phi.x <= lo.x || plo.x >= hi.x || phi.y <= lo.y || plo.y >= hi.y {
+            g.len = EMPTY;
+            return g;
+        }
         let corners = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];
         let n = points.len();
         for (i, h) in planes.iter().enumerate() {
-            let (a, b) = (points[i], points[(i + 1) % n]);
-            let (emin, emax) = (a.min(b), a.max(b));
-            if emax.x <= lo.x || emin.x >= hi.x || emax.y <= lo.y || emin.y >= hi.y {
-                continue;
-            }
             let (mut below, mut above) = (false, false);
             for c in corners {
                 let e = h.eval(c);
                 below |= e < 0.0;
                 above |= e > 0.0;
             }
-            if !(below && above) {
+            if !below {
+                g.len = EMPTY;
+                return g;
+            }
+            let (a, b) = (points[i], points[(i + 1) % n]);
+            let (emin, emax) = (a.min(b), a.max(b));
+            if !above || emax.x < lo.x || emin.x > hi.x || emax.y < lo.y || emin.y > hi.y {
                 continue;
+            }
+            if g.len == MASK_ONLY {
+                continue; // still checking for emptiness
             }
             if g.len as usize == MAX_PLANES {
                 g.len = MASK_ONLY;
-                return g;
+                continue;
             }
             g.planes[g.len as usize] = *h;
             g.len += 1;
@@ -174,9 +189,14 @@ impl FragmentGeometry {
         self.len == MASK_ONLY
     }
 
-    /// The kept half-planes (empty for a full or mask-only fragment).
+    /// True when the polygon does not meet the open footprint.
+    pub fn is_empty(&self) -> bool {
+        self.len == EMPTY
+    }
+
+    /// The kept half-planes (none for a full, empty or mask-only fragment).
     pub fn planes(&self) -> &[HalfPlane] {
-        if self.is_mask_only() {
+        if self.is_mask_only() || self.is_empty() {
             &[]
         } else {
             &self.planes[..self.len as usize]
@@ -255,6 +275,10 @@ pub fn visible_weights<'s>(
     for g in geometry {
         s.region_start.push(s.region.len());
         s.rest.clear();
+        if g.is_empty() {
+            s.bounds.push(bounds(&s.rest));
+            continue;
+        }
         s.rest.extend_from_slice(&footprint);
         for &h in g.planes() {
             clip::clip_into(&s.rest, h, &mut s.tmp);
@@ -323,7 +347,7 @@ pub fn visible_weights<'s>(
         let mut pieces = std::mem::take(&mut s.pieces);
         pieces.push(first);
         let mut touched = false;
-        for i in 0..n {
+        for (i, gi) in geometry.iter().enumerate() {
             let split = match s.relation[i * n + j] {
                 Relation::None => continue,
                 Relation::Front => None,
@@ -334,13 +358,12 @@ pub fn visible_weights<'s>(
             }
             let mut next = std::mem::take(&mut s.next);
             for piece in pieces.drain(..) {
-                let planes = geometry[i].planes().iter().copied().chain(split);
-                let whole = subtract(piece, planes, own, &mut next, s);
-                touched |= !whole;
-                made += next.len();
+                let planes = gi.planes().iter().copied().chain(split);
+                touched |= !subtract(piece, planes, own, &mut next, s);
             }
-            pieces = next;
-            s.next = Vec::new();
+            made += next.len();
+            std::mem::swap(&mut pieces, &mut next);
+            s.next = next;
             if made > budget {
                 s.spare.append(&mut pieces);
                 s.pieces = pieces;
