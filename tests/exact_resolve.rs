@@ -342,3 +342,65 @@ proptest! {
         }
     }
 }
+
+/// Time (best of 3, whole render and the resolve phase) and bytes per pixel of the two
+/// resolves on scenes of every kind, at the scenes' own sizes.
+#[test]
+#[ignore = "timing survey: run with --ignored --nocapture"]
+fn cost_of_geometry_against_masks() {
+    let scenes: Vec<(String, ScreenScene)> = [
+        ("crow-parabolas", 256, 256),
+        ("picket-fence", 256, 64),
+        ("siemens-star", 256, 256),
+        ("zone-plate", 256, 256),
+        ("small-objects", 128, 128),
+        ("rounded-cube", 256, 256),
+        ("deep-stack", 64, 64),
+        ("cyclic-overlap", 128, 128),
+    ]
+    .iter()
+    .map(|&(n, w, h)| (n.to_string(), support::screen(n, w, h)))
+    .chain(std::iter::once(("fences".to_string(), fences(256))))
+    .collect();
+    println!(
+        "{:16} {:6} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>9}",
+        "scene",
+        "filter",
+        "masks ms",
+        "geo ms",
+        "m-resolve",
+        "g-resolve",
+        "m B/px",
+        "g B/px",
+        "fallbacks"
+    );
+    for (name, s) in &scenes {
+        for f in [Filter::Box, Filter::Tent2] {
+            let best = |spec: &str| {
+                (0..3)
+                    .map(|_| run(spec, s, f))
+                    .min_by_key(|r| r.stats.total_time())
+                    .unwrap()
+            };
+            let m = best("records/resolve=masks");
+            let g = best("records/resolve=geometry");
+            let phase = |r: &prefilter::raster::Rendered| {
+                r.stats
+                    .phases
+                    .iter()
+                    .find(|p| p.name == "resolve")
+                    .map_or(0.0, |p| p.time.as_secs_f64() * 1e3)
+            };
+            println!(
+                "{name:16} {f:6} {:9.2} {:9.2} {:9.2} {:9.2} {:8.1} {:8.1} {:9}",
+                m.stats.total_time().as_secs_f64() * 1e3,
+                g.stats.total_time().as_secs_f64() * 1e3,
+                phase(&m),
+                phase(&g),
+                m.stats.bytes_per_pixel,
+                g.stats.bytes_per_pixel,
+                g.stats.resolve_fallbacks
+            );
+        }
+    }
+}
