@@ -17,7 +17,7 @@ pub struct RenderArgs {
     pub scene: String,
     /// Method, optionally with knobs: point, supersample[/PATTERN], scanline[/N], ...
     /// (see README, "Methods").
-    #[arg(long, short, default_value = "point")]
+    #[arg(long, short, default_value = "records")]
     pub method: String,
     /// Supersampling grid N×N (shorthand for --method supersample/grid:N).
     #[arg(long, value_name = "N")]
@@ -57,6 +57,11 @@ pub fn run(args: RenderArgs) -> Result<(), Box<dyn std::error::Error>> {
         None => args.method.parse()?,
     };
     let size = args.size.map(|Size(w, h)| (w, h));
+    // Refuse a requested size before the scene is built at it; a file's own size is checked
+    // once it is known.
+    if let Some((w, h)) = size {
+        prefilter::raster::check_image_size(w, h)?;
+    }
     let scene = source.load(size, args.time, &args.gltf.options())?;
     prefilter::raster::check_image_size(scene.width, scene.height)?;
     let screen = project(&scene, scene.width, scene.height);
