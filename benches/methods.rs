@@ -96,5 +96,10 @@ fn record_stages(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, methods, record_stages);
+// No plots: criterion's plotters backend needs a system font, which CI machines may lack.
+criterion_group! {
+    name = benches;
+    config = Criterion::default().without_plots();
+    targets = methods, record_stages
+}
 criterion_main!(benches);
