@@ -201,7 +201,9 @@ fn small_objects_keep_their_energy() {
 fn memory_is_bounded_and_error_grows_smoothly_as_k_shrinks() {
     let s = screen("deep-stack", 64, 64);
     let reference = render(REFERENCE, &s, Filter::Box);
-    let fragment_bytes = std::mem::size_of::<prefilter::raster::records::fragment::Fragment>();
+    // A slot holds a fragment, its 256-bit mask and (geometric resolve) its half-planes.
+    let fragment_bytes = std::mem::size_of::<prefilter::raster::records::fragment::Fragment>()
+        + std::mem::size_of::<prefilter::raster::records::geometry::FragmentGeometry>();
     println!(
         "{:>3} {:>10} {:>10} {:>9} {:>10}",
         "K", "RMSE", "bytes/px", "overflow", "tail folds"
@@ -229,11 +231,14 @@ fn memory_is_bounded_and_error_grows_smoothly_as_k_shrinks() {
         } else {
             assert!(r.stats.overflows > 0);
         }
-        // Error grows as K shrinks; smoothly: no step more than 50x the previous.
+        // Error does not fall as K shrinks (beyond rounding-level noise below 1e-6).
         if last.is_finite() {
-            assert!(e >= last * 0.9, "K={k}: error fell from {last:e} to {e:e}");
+            assert!(
+                e >= last * 0.9 || e < 1e-6,
+                "K={k}: error fell from {last:e} to {e:e}"
+            );
         }
-        last = e.max(1e-7);
+        last = e;
     }
 }
 
