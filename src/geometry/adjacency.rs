@@ -8,9 +8,41 @@
 //! colour shade to different colours and stay apart, so creases and colour boundaries have
 //! no neighbour — exactly the property the paper uses to find them.
 
-use std::collections::HashMap;
+use std::collections::HashMap as StdHashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 
 use super::{PolygonId, ScreenScene, ScreenVertex};
+
+/// A multiply–xorshift hasher for the integer keys here (vertex bits, vertex and edge ids):
+/// std's SipHash resists adversarial keys, which these are not, at several times the cost —
+/// welding dominated the tag phase on a 200k-triangle mesh with it.
+#[derive(Default)]
+struct IntHasher(u64);
+
+impl Hasher for IntHasher {
+    fn finish(&self) -> u64 {
+        let mut h = self.0;
+        h ^= h >> 33;
+        h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
+        h ^ (h >> 33)
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+    fn write_u32(&mut self, v: u32) {
+        self.write_u64(u64::from(v));
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0.rotate_left(23) ^ v).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    }
+    fn write_usize(&mut self, v: usize) {
+        self.write_u64(v as u64);
+    }
+}
+
+type HashMap<K, V> = StdHashMap<K, V, BuildHasherDefault<IntHasher>>;
 
 /// No polygon across this edge.
 pub const NO_NEIGHBOUR: PolygonId = PolygonId::MAX;
@@ -38,8 +70,10 @@ fn weld(scene: &ScreenScene) -> (Vec<u32>, usize) {
         ]
     }
     let total: usize = scene.polygons.iter().map(|p| p.vertices.len()).sum();
-    let mut by_key: HashMap<u32, u32> = HashMap::with_capacity(total);
-    let mut by_value: HashMap<[u64; 5], u32> = HashMap::with_capacity(total);
+    let mut by_key: HashMap<u32, u32> =
+        HashMap::with_capacity_and_hasher(total, Default::default());
+    let mut by_value: HashMap<[u64; 5], u32> =
+        HashMap::with_capacity_and_hasher(total, Default::default());
     // Union of the two relations, resolved with a small union-find.
     let mut parent: Vec<u32> = Vec::with_capacity(total);
     fn find(parent: &mut [u32], mut x: u32) -> u32 {
@@ -68,7 +102,7 @@ fn weld(scene: &ScreenScene) -> (Vec<u32>, usize) {
         ids.push(me);
     }
     // Compact the roots to 0..n in first-seen order.
-    let mut compact: HashMap<u32, u32> = HashMap::new();
+    let mut compact: HashMap<u32, u32> = HashMap::default();
     let classes = ids
         .iter()
         .map(|&i| {
@@ -93,7 +127,8 @@ impl Adjacency {
             offsets.push(offsets.last().unwrap() + p.vertices.len() as u32);
         }
         // Directed edge (from, to) → the edges that run along it.
-        let mut edges: HashMap<(u32, u32), EdgeUse> = HashMap::with_capacity(class.len());
+        let mut edges: HashMap<(u32, u32), EdgeUse> =
+            HashMap::with_capacity_and_hasher(class.len(), Default::default());
         for (p, poly) in scene.polygons.iter().enumerate() {
             let base = offsets[p] as usize;
             let n = poly.vertices.len();
