@@ -404,3 +404,32 @@ fn cost_of_geometry_against_masks() {
         }
     }
 }
+
+/// `deep-stack` (12 layers) as `K` shrinks: exact while the stack fits, then the tail's mask
+/// rule takes over smoothly; bytes per pixel for both resolves.
+#[test]
+fn deep_stack_error_and_memory_as_k_shrinks() {
+    let s = screen("deep-stack", 64, 64);
+    let r = reference(&s, Filter::Box);
+    println!(
+        "{:>3} {:>10} {:>10} {:>9} {:>9} {:>9}",
+        "K", "geometry", "masks", "geo B/px", "mask B/px", "overflows"
+    );
+    for k in [16, 12, 8, 4, 2, 1] {
+        let g = run(&format!("records/resolve=geometry/k={k}"), &s, Filter::Box);
+        let m = run(&format!("records/resolve=masks/k={k}"), &s, Filter::Box);
+        let (eg, em) = (rmse_against(&g.image, &r).0, rmse_against(&m.image, &r).0);
+        println!(
+            "{k:>3} {eg:10.2e} {em:10.2e} {:9.1} {:9.1} {:9}",
+            g.stats.bytes_per_pixel, m.stats.bytes_per_pixel, g.stats.overflows
+        );
+        if g.stats.overflows == 0 {
+            assert!(eg <= 1e-6, "K={k}: {eg:.2e}");
+        }
+        // Past K both resolve the tail by masks: geometry is never more than 5% worse.
+        assert!(
+            eg <= em * 1.05 + 1e-6,
+            "K={k}: geometry {eg:.2e} vs masks {em:.2e}"
+        );
+    }
+}

@@ -197,6 +197,8 @@ fn small_objects_keep_their_energy() {
     }
 }
 
+/// The mask resolve (the tail and its bound are about masks; the geometric resolve is exact
+/// where K holds the stack, see `tests/exact_resolve.rs`).
 #[test]
 fn memory_is_bounded_and_error_grows_smoothly_as_k_shrinks() {
     let s = screen("deep-stack", 64, 64);
@@ -208,7 +210,7 @@ fn memory_is_bounded_and_error_grows_smoothly_as_k_shrinks() {
     );
     let mut last = f64::INFINITY;
     for k in [12, 8, 6, 4, 3, 2, 1] {
-        let r = run(&format!("records/k={k}"), &s, Filter::Box);
+        let r = run(&format!("records/resolve=masks/k={k}"), &s, Filter::Box);
         let e = rmse(&r.image, &reference);
         // Bound: z-buffer and image (20 B/px), tag bits and ranks, and per tagged pixel K
         // fragments with 256-bit masks plus bookkeeping and at most one tail.

@@ -124,7 +124,12 @@ pub struct RecordsOptions {
     pub tagging: bool,
     /// Small/thin polygon thresholds and interpenetration tagging.
     pub tags: TagOptions,
-    /// How records are resolved. Default [`ResolveMode::Geometry`].
+    /// How records are resolved. Default [`ResolveMode::Geometry`]: measured on the built-in
+    /// scenes (`cost_of_geometry_against_masks` in `tests/exact_resolve.rs`) its resolve phase
+    /// is faster than the mask resolve's on most (crow-parabolas 256², box: 10 ms against
+    /// 21 ms) and whole renders take from 0.7× to 1.3× the time, while the error against the
+    /// exact reference falls from 1e-4–2e-3 to 1e-8; the price is memory, about 2× the bytes
+    /// per pixel (236 against 110 on crow-parabolas, box).
     pub resolve: ResolveMode,
     /// Pieces the geometric resolve may make per record before it falls back to masks.
     /// Default [`geometry::DEFAULT_PIECE_BUDGET`].
