@@ -14,4 +14,5 @@ pub mod geometry;
 pub mod imaging;
 pub mod metrics;
 pub mod raster;
+pub mod rng;
 pub mod scene;

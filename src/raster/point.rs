@@ -54,13 +54,9 @@ impl DepthKey {
     /// extrapolation still sort correctly.
     #[inline]
     pub fn new(z: f64, id: PolygonId) -> Self {
-        let bits = (z as f32).to_bits();
-        let ordered = if bits & 0x8000_0000 != 0 {
-            !bits
-        } else {
-            bits | 0x8000_0000
-        };
-        DepthKey((u64::from(ordered) << 32) | u64::from(id))
+        DepthKey(
+            (u64::from(super::records::fragment::ordered_bits(z as f32)) << 32) | u64::from(id),
+        )
     }
 
     /// The polygon id, or `None` for the background.

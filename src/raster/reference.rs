@@ -56,6 +56,7 @@ use crate::filter::Filter;
 use crate::geometry::clip::{self, HalfPlane};
 use crate::geometry::{PolygonId, ScreenPolygon, ScreenScene};
 use crate::imaging::LinearImage;
+use crate::rng::SplitMix64;
 
 /// Two depths closer than this are equal (depth is in `[0, 1]`).
 pub const DEPTH_EPSILON: f64 = 1e-12;
@@ -748,15 +749,15 @@ impl<'a> Prepared<'a> {
         let background = as_dvec3(self.scene.background);
         let mut estimates = Vec::with_capacity(replicas as usize);
         for rep in 0..replicas {
-            let mut rng = SplitMix64::new(self.options.seed, pixel_index, rep as u64);
+            let mut rng = sample_stream(self.options.seed, pixel_index, rep as u64);
             let mut sum = DVec3::ZERO;
             let mut weight = 0.0;
             for sy in 0..g {
                 for sx in 0..g {
                     let p = corner
                         + DVec2::new(
-                            (sx as f64 + rng.unit()) * step,
-                            (sy as f64 + rng.unit()) * step,
+                            (sx as f64 + rng.next_unit()) * step,
+                            (sy as f64 + rng.next_unit()) * step,
                         );
                     let w = self.filter.eval(p.x - center.x) * self.filter.eval(p.y - center.y);
                     if w == 0.0 {
@@ -1124,30 +1125,11 @@ impl TriangleRule {
     }
 }
 
-/// SplitMix64 (Steele, Lea, Flood 2014): a tiny, fast, well-mixed generator.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn new(seed: u64, pixel: u64, replica: u64) -> Self {
-        let mut s = SplitMix64(seed);
-        let a = s.next() ^ pixel;
-        let mut s = SplitMix64(a);
-        let b = s.next() ^ replica.wrapping_mul(0xD1B5_4A32_D192_ED03);
-        SplitMix64(b)
-    }
-
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `[0, 1)`.
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
+/// The sample stream of one pixel and replica: independent of every other pixel, so the image
+/// does not depend on the order or thread in which pixels are computed.
+fn sample_stream(seed: u64, pixel: u64, replica: u64) -> SplitMix64 {
+    let a = SplitMix64(seed).next_u64() ^ pixel;
+    SplitMix64(SplitMix64(a).next_u64() ^ replica.wrapping_mul(0xD1B5_4A32_D192_ED03))
 }
 
 #[cfg(test)]
@@ -1260,21 +1242,21 @@ mod tests {
     #[test]
     fn splitmix_streams_are_deterministic_and_distinct() {
         let a: Vec<u64> = {
-            let mut r = SplitMix64::new(1, 2, 3);
-            (0..4).map(|_| r.next()).collect()
+            let mut r = sample_stream(1, 2, 3);
+            (0..4).map(|_| r.next_u64()).collect()
         };
         let b: Vec<u64> = {
-            let mut r = SplitMix64::new(1, 2, 3);
-            (0..4).map(|_| r.next()).collect()
+            let mut r = sample_stream(1, 2, 3);
+            (0..4).map(|_| r.next_u64()).collect()
         };
         let c: Vec<u64> = {
-            let mut r = SplitMix64::new(1, 2, 4);
-            (0..4).map(|_| r.next()).collect()
+            let mut r = sample_stream(1, 2, 4);
+            (0..4).map(|_| r.next_u64()).collect()
         };
         assert_eq!(a, b);
         assert_ne!(a, c);
-        let mut r = SplitMix64::new(7, 0, 0);
-        let mean = (0..10_000).map(|_| r.unit()).sum::<f64>() / 10_000.0;
+        let mut r = sample_stream(7, 0, 0);
+        let mean = (0..10_000).map(|_| r.next_unit()).sum::<f64>() / 10_000.0;
         assert!((mean - 0.5).abs() < 0.01, "{mean}");
     }
 

@@ -55,6 +55,7 @@ use super::{RenderStats, Rendered, Renderer};
 use crate::filter::{DiscreteKernel, Filter};
 use crate::geometry::ScreenScene;
 use crate::imaging::LinearImage;
+use crate::rng::SplitMix64;
 
 /// Largest `N` of `grid:N` and `jittered:N` (N² = 4096 sub-samples per pixel). Larger values
 /// are refused by the parser and clamped (with a note in the stats) by the renderer.
@@ -240,25 +241,6 @@ struct Layer {
     ti: u32,
     tj: u32,
     first_sample: u32,
-}
-
-/// The splitmix64 generator (Steele, Lea & Flood 2014): tiny, fast, and good enough to place
-/// jitter; fixed seed, so renders are reproducible.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `[0, 1)` with 53 random bits.
-    fn next_unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
 }
 
 /// A pattern name that does not parse.
@@ -623,14 +605,6 @@ mod tests {
                 assert_ne!(o[a].1, o[b].1);
             }
         }
-    }
-
-    #[test]
-    fn splitmix_reference_values() {
-        // First outputs of splitmix64 seeded with 0 (the reference implementation's values).
-        let mut r = SplitMix64(0);
-        assert_eq!(r.next_u64(), 0xE220_A839_7B1D_CDAF);
-        assert_eq!(r.next_u64(), 0x6E78_9E6A_A1B9_65F4);
     }
 
     #[test]

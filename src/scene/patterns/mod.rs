@@ -258,14 +258,7 @@ pub fn linear_spacing(length: f64, s0: f64, s1: f64) -> Vec<f64> {
     }
 }
 
-/// A deterministic value in `[0, 1)` from `key` (SplitMix64 finaliser).
-pub(crate) fn unit_hash(key: u64) -> f64 {
-    let mut z = key.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
-    (z >> 11) as f64 / (1u64 << 53) as f64
-}
+pub(crate) use crate::rng::unit_hash;
 
 /// `p` rotated by `angle` (radians) about `centre`; counter-clockwise in y-up coordinates,
 /// clockwise on the y-down screen.
