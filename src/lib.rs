@@ -12,6 +12,7 @@ pub mod coverage;
 pub mod filter;
 pub mod geometry;
 pub mod imaging;
+pub mod lab;
 pub mod metrics;
 pub mod raster;
 pub mod scene;

@@ -1,8 +1,11 @@
 //! Subcommands and the argument types they share.
 
+mod animate;
 mod args;
+mod compare;
 mod render;
 mod scenes;
+mod sweep;
 
 use std::process::ExitCode;
 
@@ -22,6 +25,14 @@ enum Command {
     Render(render::RenderArgs),
     /// List the built-in scenes.
     Scenes,
+    /// Render a scene with several methods and the reference: table, CSV, JSON, contact sheet.
+    Compare(compare::CompareArgs),
+    /// Methods × knobs × scenes × filters against the reference: CSV, JSON, Pareto charts.
+    Sweep(sweep::SweepArgs),
+    /// Frames over time per method: GIFs beside the reference and temporal figures.
+    Animate(animate::AnimateArgs),
+    /// Every method on every failure scene: one contact sheet and a markdown report.
+    Gallery(sweep::GalleryArgs),
 }
 
 /// Parses the command line and runs the subcommand; errors are printed and exit non-zero.
@@ -30,6 +41,10 @@ pub fn run() -> ExitCode {
     let result = match cli.command {
         Command::Render(args) => render::run(args),
         Command::Scenes => scenes::run(),
+        Command::Compare(args) => compare::run(args),
+        Command::Sweep(args) => sweep::run(args),
+        Command::Animate(args) => animate::run(args),
+        Command::Gallery(args) => sweep::run_gallery(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -17,6 +17,7 @@
 //! - **SSIM** ([`ssim`]) is Wang et al.'s on luminance.
 
 mod ssim;
+pub mod temporal;
 
 pub use ssim::{SSIM_C1, SSIM_C2, SSIM_SIGMA, SSIM_WINDOW, luminance, ssim};
 

@@ -1,0 +1,79 @@
+//! `prefilter animate SCENE`: frames over time per method, a GIF of each beside the
+//! reference, and the temporal figures (per-frame error, flicker, crawl, temporal error) as
+//! CSV, JSON and charts. See [`prefilter::lab::animate`].
+
+use std::path::PathBuf;
+
+use prefilter::filter::Filter;
+use prefilter::lab::animate::{AnimateOptions, animate};
+use prefilter::raster::reference::ReferenceOptions;
+use prefilter::scene::source::SceneSource;
+
+use super::args::Size;
+use super::compare::methods_or_default;
+
+#[derive(clap::Args, Debug)]
+pub struct AnimateArgs {
+    /// A built-in scene (animated ones: slender-triangle, picket-fence, small-objects,
+    /// horizontal-edge, siemens-star, rounded-cube, rounded-cube-far).
+    pub scene: String,
+    /// Frames, rendered at t = 0, step, 2·step, … (at least 2).
+    #[arg(long, value_name = "N", default_value_t = 32)]
+    pub frames: usize,
+    /// Animation time between frames.
+    #[arg(long, default_value_t = 1.0)]
+    pub step: f64,
+    /// Method specs, comma-separated (default as for `compare`).
+    #[arg(long, value_delimiter = ',')]
+    pub methods: Option<Vec<String>>,
+    /// Reconstruction filter.
+    #[arg(long, short, default_value = "box")]
+    pub filter: Filter,
+    /// Image size WxH (default: the scene's own).
+    #[arg(long)]
+    pub size: Option<Size>,
+    /// The reference's supersampler samples per pixel.
+    #[arg(long, value_name = "N", default_value_t = ReferenceOptions::DEFAULT.samples_per_pixel)]
+    pub reference_samples: u32,
+    /// Output folder (default animate-SCENE).
+    #[arg(short, long, value_name = "DIR")]
+    pub output: Option<PathBuf>,
+}
+
+pub fn run(args: AnimateArgs) -> Result<(), Box<dyn std::error::Error>> {
+    let source = SceneSource::parse(&args.scene)?;
+    if args.frames < 2 {
+        return Err("--frames must be at least 2".into());
+    }
+    if !args.step.is_finite() {
+        return Err("--step must be a finite number".into());
+    }
+    let options = AnimateOptions {
+        methods: methods_or_default(&args.methods)?,
+        filter: args.filter,
+        frames: args.frames,
+        step: args.step,
+        size: args.size.map(|Size(w, h)| (w, h)),
+        reference_samples: args.reference_samples,
+    };
+    let anim = animate(&source, &options)?;
+    for t in &anim.tracks {
+        let s = &t.summary;
+        println!(
+            "{:40} mean error {:.3e}  flicker max {:.3e} mean {:.3e}  temporal error mean {:.3e}{}",
+            t.spec,
+            s.mean_error,
+            s.max_flicker,
+            s.mean_flicker,
+            s.mean_temporal_error,
+            s.max_abs_crawl
+                .map_or(String::new(), |c| format!("  crawl max {c:.3} px"))
+        );
+    }
+    let dir = args
+        .output
+        .unwrap_or_else(|| PathBuf::from(format!("animate-{}", source.name())));
+    let written = anim.write(&dir)?;
+    println!("wrote {} files to {}", written.len(), dir.display());
+    Ok(())
+}

@@ -1,0 +1,97 @@
+//! `prefilter compare SCENE`: every method against the reference on one scene — a table,
+//! CSV, JSON, one PNG per method and a contact sheet (Crow Fig. 14). See [`prefilter::lab::compare`].
+
+use std::path::PathBuf;
+
+use prefilter::filter::Filter;
+use prefilter::geometry::project;
+use prefilter::lab::{self, DEFAULT_METHODS, compare::CompareOptions};
+use prefilter::raster::Method;
+use prefilter::raster::reference::ReferenceOptions;
+use prefilter::scene::source::SceneSource;
+
+use super::args::{GltfArgs, Size};
+
+#[derive(clap::Args, Debug)]
+pub struct CompareArgs {
+    /// A built-in scene name (see `prefilter scenes`) or a .gltf/.glb file.
+    pub scene: String,
+    /// Method specs, comma-separated (default: point, supersample/grid:4, scanline and every
+    /// other method built; see README, "Methods").
+    #[arg(long, value_delimiter = ',')]
+    pub methods: Option<Vec<String>>,
+    /// Reconstruction filter: box, tent1, tent2, gaussian, mitchell.
+    #[arg(long, short, default_value = "box")]
+    pub filter: Filter,
+    /// Image size WxH (default: the scene's own).
+    #[arg(long)]
+    pub size: Option<Size>,
+    /// Animation time of a built-in scene.
+    #[arg(
+        short = 't',
+        long = "time",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    pub time: f64,
+    /// The reference's supersampler samples per pixel, where it cannot be exact.
+    #[arg(long, value_name = "N", default_value_t = ReferenceOptions::DEFAULT.samples_per_pixel)]
+    pub reference_samples: u32,
+    /// Timed renders per method; the median is reported.
+    #[arg(long, value_name = "N", default_value_t = 3)]
+    pub repeats: usize,
+    /// Output folder (default compare-SCENE).
+    #[arg(short, long, value_name = "DIR")]
+    pub output: Option<PathBuf>,
+    #[command(flatten)]
+    pub gltf: GltfArgs,
+}
+
+/// The methods named by `--methods` (every spec must parse), or the defaults (specs of
+/// methods not built are skipped with a warning).
+pub fn methods_or_default(
+    methods: &Option<Vec<String>>,
+) -> Result<Vec<Method>, Box<dyn std::error::Error>> {
+    match methods {
+        Some(list) => Ok(list
+            .iter()
+            .map(|s| s.trim().parse())
+            .collect::<Result<_, _>>()?),
+        None => {
+            let (m, skipped) = lab::parse_methods(DEFAULT_METHODS);
+            for s in skipped {
+                eprintln!("warning: skipping default {s}");
+            }
+            Ok(m)
+        }
+    }
+}
+
+pub fn run(args: CompareArgs) -> Result<(), Box<dyn std::error::Error>> {
+    let source = SceneSource::parse(&args.scene)?;
+    let methods = methods_or_default(&args.methods)?;
+    if methods.is_empty() {
+        return Err("no methods to compare".into());
+    }
+    let scene = source.load(
+        args.size.map(|Size(w, h)| (w, h)),
+        args.time,
+        &args.gltf.options(),
+    )?;
+    prefilter::raster::check_image_size(scene.width, scene.height)?;
+    let screen = project(&scene, scene.width, scene.height);
+    let options = CompareOptions {
+        methods,
+        filter: args.filter,
+        reference_samples: args.reference_samples,
+        repeats: args.repeats.max(1),
+    };
+    let result = lab::compare::compare(&source.name(), &screen, &options)?;
+    print!("{}", result.table());
+    let dir = args
+        .output
+        .unwrap_or_else(|| PathBuf::from(format!("compare-{}", source.name())));
+    let written = result.write(&dir)?;
+    println!("wrote {} files to {}", written.len(), dir.display());
+    Ok(())
+}

@@ -1,0 +1,274 @@
+//! One measurement: a method rendered several times on one projected scene with one filter,
+//! its wall times (median and spread), its memory, and its errors against the reference
+//! image (DESIGN §9: RMSE, max, edge RMSE, energy, SSIM; the seam figure on
+//! `tessellated-plane`).
+
+use std::time::{Duration, Instant};
+
+use glam::DVec2;
+use serde::Serialize;
+
+use crate::filter::Filter;
+use crate::geometry::ScreenScene;
+use crate::imaging::LinearImage;
+use crate::metrics::{ErrorReport, PixelMask, SeamSpec, footprint_inside};
+use crate::raster::{Method, Rendered};
+use crate::scene::Rgb;
+
+use super::LabError;
+
+/// Every figure of one method on one scene with one filter.
+#[derive(Clone, Debug, Serialize)]
+pub struct Measurement {
+    pub scene: String,
+    pub filter: String,
+    pub width: u32,
+    pub height: u32,
+    /// Canonical method spec ([`Method::spec`]).
+    pub spec: String,
+    /// The spec's name (`supersample`, `scanline`, …).
+    pub family: String,
+    /// The method's own label with its parameters (`RenderStats::method`).
+    pub label: String,
+    /// Timed renders.
+    pub repeats: usize,
+    /// Median wall time of a render, seconds.
+    pub time_median_s: f64,
+    /// Fastest render, seconds.
+    pub time_min_s: f64,
+    /// Slowest render, seconds.
+    pub time_max_s: f64,
+    /// `time_median_s` over `point`'s median on the same scene and filter.
+    pub time_vs_point: f64,
+    /// Working memory per pixel, measured by the method.
+    pub bytes_per_pixel: f64,
+    pub samples: u64,
+    pub fragments: u64,
+    pub overflows: u64,
+    /// RMSE over every pixel and channel, linear light.
+    pub rmse: f64,
+    /// PSNR (peak 1), dB; `inf` when equal to the reference.
+    pub psnr_db: f64,
+    /// Largest channel error.
+    pub max_abs: f64,
+    /// RMSE over the reference's edge pixels.
+    pub edge_rmse: f64,
+    /// Largest channel error over the reference's edge pixels.
+    pub edge_max_abs: f64,
+    /// Total intensity against the reference's, relative.
+    pub energy_relative: f64,
+    /// Mean SSIM on luminance; NaN when the image is smaller than the SSIM window.
+    pub ssim: f64,
+    /// Seam deviation (max, mean) inside the tessellated plane; only for that scene.
+    pub seam: Option<(f64, f64)>,
+    /// The method's notes (e.g. how the reference computed its image).
+    pub notes: Vec<String>,
+}
+
+/// Renders `method` `repeats` times (at least once), returning the last render and every
+/// wall time.
+pub fn time_renders(
+    method: &Method,
+    screen: &ScreenScene,
+    filter: Filter,
+    repeats: usize,
+) -> (Rendered, Vec<Duration>) {
+    let mut times = Vec::with_capacity(repeats.max(1));
+    let mut last = None;
+    for _ in 0..repeats.max(1) {
+        let start = Instant::now();
+        let r = method.render(screen, filter);
+        times.push(start.elapsed());
+        last = Some(r);
+    }
+    (last.expect("at least one render"), times)
+}
+
+/// Median, min and max of `times`, in seconds (0 for none).
+pub fn spread(times: &[Duration]) -> (f64, f64, f64) {
+    let mut s: Vec<f64> = times.iter().map(Duration::as_secs_f64).collect();
+    if s.is_empty() {
+        return (0.0, 0.0, 0.0);
+    }
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    let median = if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        (s[n / 2 - 1] + s[n / 2]) / 2.0
+    };
+    (median, s[0], s[n - 1])
+}
+
+/// Where the seam figure is measured, for the scene called `scene`: on `tessellated-plane`
+/// the pixels whose footprint lies inside the convex hull of all its vertices, against the
+/// plane's one colour; `None` elsewhere.
+pub fn seam_region(scene: &str, screen: &ScreenScene, filter: Filter) -> Option<(Rgb, PixelMask)> {
+    if scene != "tessellated-plane" {
+        return None;
+    }
+    let first = screen.polygons.first()?;
+    let points: Vec<DVec2> = screen.polygons.iter().flat_map(|p| p.points()).collect();
+    let hull = convex_hull(&points);
+    if hull.len() < 3 {
+        return None;
+    }
+    let c = first.points().sum::<DVec2>() / first.vertices.len() as f64;
+    let color = first.color.at(c.x, c.y);
+    let mask = footprint_inside(screen.width, screen.height, &hull, filter.radius());
+    Some((color, mask))
+}
+
+/// Convex hull (Andrew's monotone chain) in the screen-clockwise, positive-shoelace order of
+/// `ScreenScene` (y down), without collinear points.
+fn convex_hull(points: &[DVec2]) -> Vec<DVec2> {
+    let mut p: Vec<DVec2> = points.iter().copied().filter(|v| v.is_finite()).collect();
+    p.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    let cross = |o: DVec2, a: DVec2, b: DVec2| (a - o).perp_dot(b - o);
+    let mut hull: Vec<DVec2> = Vec::with_capacity(2 * p.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &DVec2>> = if pass == 0 {
+            Box::new(p.iter())
+        } else {
+            Box::new(p.iter().rev())
+        };
+        for &q in iter {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(q);
+        }
+        hull.pop();
+    }
+    // The chain turns left in the shoelace sense (positive area), which with y down is
+    // screen-clockwise, the order ScreenScene keeps.
+    hull
+}
+
+/// Renders `method` `repeats` times on `screen`, measures it against `reference`, and returns
+/// the figures and the image. `point_median_s` is `point`'s median time on the same scene and
+/// filter (for [`Measurement::time_vs_point`]).
+#[allow(clippy::too_many_arguments)]
+pub fn measure(
+    scene: &str,
+    screen: &ScreenScene,
+    filter: Filter,
+    method: &Method,
+    reference: &LinearImage,
+    repeats: usize,
+    point_median_s: f64,
+    seam: Option<&(Rgb, PixelMask)>,
+) -> Result<(Measurement, LinearImage), LabError> {
+    let (rendered, times) = time_renders(method, screen, filter, repeats);
+    let report = ErrorReport::compare(
+        &rendered.image,
+        reference,
+        seam.map(|(c, m)| SeamSpec {
+            true_color: *c,
+            mask: m,
+        }),
+    )?;
+    Ok((
+        from_report(
+            scene,
+            screen,
+            filter,
+            method,
+            &rendered,
+            &times,
+            point_median_s,
+            &report,
+        ),
+        rendered.image,
+    ))
+}
+
+/// The figures of a render already made and measured.
+#[allow(clippy::too_many_arguments)]
+pub fn from_report(
+    scene: &str,
+    screen: &ScreenScene,
+    filter: Filter,
+    method: &Method,
+    rendered: &Rendered,
+    times: &[Duration],
+    point_median_s: f64,
+    report: &ErrorReport,
+) -> Measurement {
+    let (median, min, max) = spread(times);
+    let s = &rendered.stats;
+    Measurement {
+        scene: scene.to_string(),
+        filter: filter.name().to_string(),
+        width: screen.width,
+        height: screen.height,
+        spec: method.spec(),
+        family: super::family(method),
+        label: s.method.clone(),
+        repeats: times.len(),
+        time_median_s: median,
+        time_min_s: min,
+        time_max_s: max,
+        time_vs_point: if point_median_s > 0.0 {
+            median / point_median_s
+        } else {
+            f64::NAN
+        },
+        bytes_per_pixel: s.bytes_per_pixel,
+        samples: s.samples,
+        fragments: s.fragments,
+        overflows: s.overflows,
+        rmse: report.all.rmse,
+        psnr_db: report.all.psnr_db,
+        max_abs: report.all.max_abs,
+        edge_rmse: report.edges.rmse,
+        edge_max_abs: report.edges.max_abs,
+        energy_relative: report.energy.relative,
+        ssim: report.ssim.unwrap_or(f64::NAN),
+        seam: report.seam.map(|x| (x.max, x.mean)),
+        notes: s.notes.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::clip::signed_area;
+
+    #[test]
+    fn spread_is_median_min_max() {
+        let ms = |v: u64| Duration::from_millis(v);
+        assert_eq!(spread(&[ms(3), ms(1), ms(2)]), (0.002, 0.001, 0.003));
+        assert_eq!(
+            spread(&[ms(4), ms(1), ms(2), ms(3)]),
+            (0.0025, 0.001, 0.004)
+        );
+        assert_eq!(spread(&[]), (0.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn hull_of_a_square_with_inner_points_is_the_square_clockwise() {
+        let mut pts = vec![
+            DVec2::new(0.0, 0.0),
+            DVec2::new(4.0, 0.0),
+            DVec2::new(4.0, 4.0),
+            DVec2::new(0.0, 4.0),
+            DVec2::new(2.0, 0.0), // collinear, dropped
+        ];
+        pts.extend((1..4).map(|i| DVec2::splat(i as f64)));
+        let h = convex_hull(&pts);
+        assert_eq!(h.len(), 4, "{h:?}");
+        assert!(
+            (signed_area(&h) - 16.0).abs() < 1e-12,
+            "{}",
+            signed_area(&h)
+        );
+    }
+}

@@ -1,0 +1,604 @@
+//! `sweep`: methods × knob settings × scenes × filters, each rendered several times (median
+//! and spread of the wall time) and measured against the reference — one reference per
+//! scene × filter, rendered once and reused by every method — written as a flat CSV, a JSON
+//! with every figure, charts (time vs error and memory vs error with the Pareto front, error
+//! vs each knob), a `README.md` naming every chart and `choosing-a-method.md`, the Pareto
+//! choices per scene (DESIGN §9; the users' "chart one against the other").
+//!
+//! # Grid files
+//!
+//! A grid chooses the method settings. Two forms:
+//! - **text**: one method spec per line (`point`, `supersample/jittered:4`, `scanline/64`,
+//!   `records/k=4/mask=64`, … — the grammar of `--method`); blank lines and everything after
+//!   `#` are ignored;
+//! - **JSON**: an array of spec strings, or an object `{"methods": [...]}`.
+//!
+//! Specs that do not parse are skipped with a warning (so a grid may list methods that are
+//! not built yet). [`DEFAULT_GRID`] is the grid used when none is given.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use indicatif::ProgressBar;
+use serde::Serialize;
+
+use crate::filter::Filter;
+use crate::geometry::project;
+use crate::raster::Method;
+use crate::scene::gltf::LoadOptions;
+use crate::scene::patterns;
+use crate::scene::source::SceneSource;
+
+use super::chart::{Chart, Series};
+use super::measure::{measure, seam_region, spread, time_renders};
+use super::pareto::pareto_front;
+use super::table::{markdown_table, measurements_csv, sig3};
+use super::{LabError, Measurement, create_dir, knobs, reference_method, write_text};
+
+/// The default grid: every knob series the methods have. Supersample: grid 1…8, jittered 2,
+/// 4, 8, rotated grid and Crow's two discrete kernels; scanline: 1, 2, 4, 16, 64
+/// sub-scanlines; records: K and mask-bit series; priority. Specs of methods not built yet
+/// are skipped at run time.
+pub const DEFAULT_GRID: &str = "\
+# The default sweep grid: one method spec per line (see `prefilter render --help`).
+point
+supersample/grid:1
+supersample/grid:2
+supersample/grid:3
+supersample/grid:4
+supersample/grid:5
+supersample/grid:6
+supersample/grid:7
+supersample/grid:8
+supersample/jittered:2
+supersample/jittered:4
+supersample/jittered:8
+supersample/rotated-grid
+supersample/grid3
+supersample/binomial5
+scanline/1
+scanline/2
+scanline/4
+scanline/16
+scanline/64
+# records: K (fragments kept per pixel) and mask bits, each a series with the other fixed
+records/k=1
+records/k=2
+records/k=4
+records/k=8
+records/mask=16
+records/mask=64
+records/mask=256
+records/mask=1024
+priority
+";
+
+/// Filters of the default sweep: the box (area coverage) and Crow's two-interval tent.
+pub const DEFAULT_FILTERS: &[Filter] = &[Filter::Box, Filter::Tent2];
+/// Image size of the default sweep.
+pub const DEFAULT_SIZE: (u32, u32) = (128, 128);
+/// Timed renders per measurement in the default sweep.
+pub const DEFAULT_REPEATS: usize = 3;
+
+/// The scenes of the default sweep: every built-in scene.
+pub fn default_scenes() -> Vec<String> {
+    patterns::all().iter().map(|p| p.name.to_string()).collect()
+}
+
+/// The method specs of a grid file (see the module docs). Errors only on malformed JSON.
+pub fn parse_grid(text: &str) -> Result<Vec<String>, LabError> {
+    let trimmed = text.trim_start();
+    if trimmed.starts_with('[') || trimmed.starts_with('{') {
+        #[derive(serde::Deserialize)]
+        #[serde(untagged)]
+        enum GridJson {
+            List(Vec<String>),
+            Object { methods: Vec<String> },
+        }
+        let g: GridJson = serde_json::from_str(text).map_err(|e| {
+            LabError::Grid(format!(
+                "not a JSON list of specs or {{\"methods\": [...]}}: {e}"
+            ))
+        })?;
+        Ok(match g {
+            GridJson::List(v) | GridJson::Object { methods: v } => v,
+        })
+    } else {
+        Ok(text
+            .lines()
+            .map(|l| l.split('#').next().unwrap_or_default().trim())
+            .filter(|l| !l.is_empty())
+            .map(str::to_string)
+            .collect())
+    }
+}
+
+/// What a sweep runs.
+#[derive(Clone, Debug)]
+pub struct SweepOptions {
+    /// Scene arguments: built-in names or glTF paths.
+    pub scenes: Vec<String>,
+    pub methods: Vec<Method>,
+    pub filters: Vec<Filter>,
+    pub size: (u32, u32),
+    /// Timed renders per measurement (median and spread reported).
+    pub repeats: usize,
+    /// The reference's supersampler samples per pixel.
+    pub reference_samples: u32,
+}
+
+/// The reference of one scene × filter.
+#[derive(Clone, Debug, Serialize)]
+pub struct ReferenceRun {
+    pub scene: String,
+    pub filter: String,
+    pub spec: String,
+    pub time_s: f64,
+    pub standard_error: Option<f64>,
+    pub notes: Vec<String>,
+}
+
+/// Every figure of a sweep.
+#[derive(Clone, Debug, Serialize)]
+pub struct SweepResult {
+    pub width: u32,
+    pub height: u32,
+    pub repeats: usize,
+    pub scenes: Vec<String>,
+    pub filters: Vec<String>,
+    pub methods: Vec<String>,
+    /// Whether `point` was among the methods (it is timed as the baseline either way).
+    pub point_listed: bool,
+    pub references: Vec<ReferenceRun>,
+    pub rows: Vec<Measurement>,
+}
+
+/// Renders needed by a sweep (for a progress bar's length): per scene × filter, the methods,
+/// the reference and `point` if it is not listed.
+pub fn render_count(options: &SweepOptions) -> u64 {
+    let point = u64::from(!options.methods.contains(&Method::Point));
+    (options.scenes.len() * options.filters.len()) as u64
+        * (options.methods.len() as u64 + 1 + point)
+}
+
+/// Runs the sweep, advancing `progress` by one per render set (see [`render_count`]).
+pub fn run(options: &SweepOptions, progress: &ProgressBar) -> Result<SweepResult, LabError> {
+    let (w, h) = options.size;
+    crate::raster::check_image_size(w, h)?;
+    let point_listed = options.methods.contains(&Method::Point);
+    let reference = reference_method(options.reference_samples);
+    let mut rows = Vec::new();
+    let mut references = Vec::new();
+    let mut names = Vec::new();
+    for arg in &options.scenes {
+        let source = SceneSource::parse(arg)?;
+        let name = source.name();
+        names.push(name.clone());
+        let scene = source.load(Some((w, h)), 0.0, &LoadOptions::DEFAULT)?;
+        let screen = project(&scene, w, h);
+        for &filter in &options.filters {
+            progress.set_message(format!("{name} {filter} reference"));
+            let (r, times) = time_renders(&reference, &screen, filter, 1);
+            progress.inc(1);
+            references.push(ReferenceRun {
+                scene: name.clone(),
+                filter: filter.name().to_string(),
+                spec: reference.spec(),
+                time_s: spread(&times).0,
+                standard_error: r.stats.standard_error,
+                notes: r.stats.notes.clone(),
+            });
+            let ref_image = r.image;
+            let point_s = if point_listed {
+                None
+            } else {
+                progress.set_message(format!("{name} {filter} point (baseline)"));
+                let t = spread(&time_renders(&Method::Point, &screen, filter, options.repeats).1).0;
+                progress.inc(1);
+                Some(t)
+            };
+            let seam = seam_region(&name, &screen, filter);
+            let first = rows.len();
+            for m in &options.methods {
+                progress.set_message(format!("{name} {filter} {}", m.spec()));
+                let (row, _) = measure(
+                    &name,
+                    &screen,
+                    filter,
+                    m,
+                    &ref_image,
+                    options.repeats,
+                    point_s.unwrap_or(0.0),
+                    seam.as_ref(),
+                )?;
+                rows.push(row);
+                progress.inc(1);
+            }
+            let point_s = point_s.unwrap_or_else(|| {
+                rows[first..]
+                    .iter()
+                    .find(|m| m.family == "point")
+                    .map_or(f64::NAN, |m| m.time_median_s)
+            });
+            for m in &mut rows[first..] {
+                m.time_vs_point = m.time_median_s / point_s;
+            }
+        }
+    }
+    Ok(SweepResult {
+        width: w,
+        height: h,
+        repeats: options.repeats.max(1),
+        scenes: names,
+        filters: options
+            .filters
+            .iter()
+            .map(|f| f.name().to_string())
+            .collect(),
+        methods: options.methods.iter().map(Method::spec).collect(),
+        point_listed,
+        references,
+        rows,
+    })
+}
+
+/// The two cost axes of the Pareto charts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Cost {
+    Time,
+    Memory,
+}
+
+impl Cost {
+    fn of(self, m: &Measurement) -> f64 {
+        match self {
+            Cost::Time => m.time_median_s,
+            Cost::Memory => m.bytes_per_pixel,
+        }
+    }
+}
+
+/// `all scenes` aggregate of rows of one filter: per spec, the time summed over the scenes
+/// (the cost of rendering all of them), the bytes per pixel and RMSE averaged, overflows
+/// summed. Only specs measured on every scene are kept.
+fn aggregate(rows: &[&Measurement], scenes: usize) -> Vec<Measurement> {
+    let mut by_spec: BTreeMap<&str, Vec<&Measurement>> = BTreeMap::new();
+    for m in rows {
+        by_spec.entry(m.spec.as_str()).or_default().push(m);
+    }
+    let mut out = Vec::new();
+    for ms in by_spec.values().filter(|ms| ms.len() == scenes) {
+        let n = ms.len() as f64;
+        let mean = |f: fn(&Measurement) -> f64| ms.iter().map(|m| f(m)).sum::<f64>() / n;
+        let mut a = ms[0].clone();
+        a.scene = "all scenes".into();
+        a.time_median_s = ms.iter().map(|m| m.time_median_s).sum();
+        a.time_min_s = ms.iter().map(|m| m.time_min_s).sum();
+        a.time_max_s = ms.iter().map(|m| m.time_max_s).sum();
+        a.bytes_per_pixel = mean(|m| m.bytes_per_pixel);
+        a.rmse = mean(|m| m.rmse);
+        a.edge_rmse = mean(|m| m.edge_rmse);
+        a.max_abs = ms.iter().map(|m| m.max_abs).fold(0.0, f64::max);
+        a.overflows = ms.iter().map(|m| m.overflows).sum();
+        out.push(a);
+    }
+    out
+}
+
+/// The families in first-seen order.
+fn families(rows: &[&Measurement]) -> Vec<String> {
+    let mut f: Vec<String> = Vec::new();
+    for m in rows {
+        if !f.contains(&m.family) {
+            f.push(m.family.clone());
+        }
+    }
+    f
+}
+
+/// Cost-vs-RMSE chart of `rows`, one series per family, the Pareto front marked.
+fn cost_chart(title: &str, rows: &[&Measurement], cost: Cost) -> Chart {
+    let series = families(rows)
+        .into_iter()
+        .map(|f| Series {
+            points: rows
+                .iter()
+                .filter(|m| m.family == f)
+                .map(|m| (cost.of(m), m.rmse))
+                .collect(),
+            name: f,
+            ..Series::default()
+        })
+        .collect();
+    let pts: Vec<(f64, f64)> = rows.iter().map(|m| (cost.of(m), m.rmse)).collect();
+    let front = pareto_front(&pts).into_iter().map(|i| pts[i]).collect();
+    Chart {
+        title: title.to_string(),
+        x_label: match cost {
+            Cost::Time => "median wall time per render, s (log)".into(),
+            Cost::Memory => "working memory, bytes per pixel (log)".into(),
+        },
+        y_label: "RMSE against the reference (log)".into(),
+        x_log: true,
+        y_log: true,
+        series,
+        front,
+    }
+}
+
+/// A point of a knob series: knob value, RMSE, overflow count.
+#[derive(Clone, Copy, Debug)]
+struct KnobPoint {
+    value: f64,
+    rmse: f64,
+    overflows: u64,
+}
+
+/// The knob series of `rows`: series spec (`scanline/*`) → points sorted by knob value. Only
+/// series with two or more settings.
+fn knob_series(rows: &[&Measurement]) -> BTreeMap<String, Vec<KnobPoint>> {
+    let mut out: BTreeMap<String, Vec<KnobPoint>> = BTreeMap::new();
+    for m in rows {
+        for k in knobs(&m.spec) {
+            out.entry(k.series).or_default().push(KnobPoint {
+                value: k.value,
+                rmse: m.rmse,
+                overflows: m.overflows,
+            });
+        }
+    }
+    out.retain(|_, pts| {
+        pts.sort_by(|a, b| a.value.total_cmp(&b.value));
+        pts.len() >= 2
+    });
+    out
+}
+
+/// Error-vs-knob chart: one line per knob series, overflow counts written beside points
+/// that overflowed.
+fn knob_chart(title: &str, rows: &[&Measurement]) -> Option<Chart> {
+    let series: Vec<Series> = knob_series(rows)
+        .into_iter()
+        .map(|(spec, pts)| Series {
+            name: spec,
+            points: pts.iter().map(|p| (p.value, p.rmse)).collect(),
+            line: true,
+            annotations: pts
+                .iter()
+                .filter(|p| p.overflows > 0)
+                .map(|p| ((p.value, p.rmse), format!(" {} overflows", p.overflows)))
+                .collect(),
+        })
+        .collect();
+    (!series.is_empty()).then(|| Chart {
+        title: title.to_string(),
+        x_label: "knob value: sub-samples per axis, sub-scanlines, K, mask bits… (log)".into(),
+        y_label: "RMSE against the reference (log)".into(),
+        x_log: true,
+        y_log: true,
+        series,
+        front: Vec::new(),
+    })
+}
+
+/// A group of rows one set of charts is drawn for.
+struct Group {
+    /// Folder name under `charts/`.
+    slug: String,
+    title: String,
+    filter: String,
+    rows: Vec<Measurement>,
+}
+
+impl SweepResult {
+    fn groups(&self) -> Vec<Group> {
+        let mut out = Vec::new();
+        for filter in &self.filters {
+            let of_filter: Vec<&Measurement> =
+                self.rows.iter().filter(|m| &m.filter == filter).collect();
+            out.push(Group {
+                slug: "all".into(),
+                title: format!("all {} scenes", self.scenes.len()),
+                filter: filter.clone(),
+                rows: aggregate(&of_filter, self.scenes.len()),
+            });
+            for scene in &self.scenes {
+                out.push(Group {
+                    slug: super::file_stem(scene),
+                    title: scene.clone(),
+                    filter: filter.clone(),
+                    rows: of_filter
+                        .iter()
+                        .filter(|m| &m.scene == scene)
+                        .map(|m| (*m).clone())
+                        .collect(),
+                });
+            }
+        }
+        out
+    }
+
+    /// Writes `sweep.csv`, `sweep.json`, the charts under `charts/`, `README.md` and
+    /// `choosing-a-method.md` into `dir`; returns the paths written.
+    pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>, LabError> {
+        create_dir(dir)?;
+        let mut written = Vec::new();
+        let csv = dir.join("sweep.csv");
+        write_text(&csv, &measurements_csv(&self.rows))?;
+        written.push(csv);
+        let json = dir.join("sweep.json");
+        write_text(&json, &serde_json::to_string_pretty(self)?)?;
+        written.push(json);
+
+        let mut chart_list = Vec::new();
+        for g in self.groups() {
+            let folder = dir.join("charts").join(&g.slug);
+            create_dir(&folder)?;
+            let rows: Vec<&Measurement> = g.rows.iter().collect();
+            let size = format!("{}x{}", self.width, self.height);
+            let what = if g.slug == "all" {
+                "total time over the scenes, mean RMSE"
+            } else {
+                "median time"
+            };
+            let mut charts = vec![
+                (
+                    "time-vs-error",
+                    Some(cost_chart(
+                        &format!("{} ({size}, {}): time vs RMSE, {what}", g.title, g.filter),
+                        &rows,
+                        Cost::Time,
+                    )),
+                ),
+                (
+                    "memory-vs-error",
+                    Some(cost_chart(
+                        &format!("{} ({size}, {}): bytes/pixel vs RMSE", g.title, g.filter),
+                        &rows,
+                        Cost::Memory,
+                    )),
+                ),
+            ];
+            charts.push((
+                "error-vs-knob",
+                knob_chart(
+                    &format!("{} ({size}, {}): RMSE vs knob", g.title, g.filter),
+                    &rows,
+                ),
+            ));
+            for (kind, chart) in charts {
+                let Some(chart) = chart else { continue };
+                let stem = folder.join(format!("{}-{kind}", g.filter));
+                written.extend(chart.write(&stem)?);
+                chart_list.push((g.slug.clone(), g.title.clone(), g.filter.clone(), kind));
+            }
+        }
+        let readme = dir.join("README.md");
+        write_text(&readme, &self.readme(&chart_list))?;
+        written.push(readme);
+        let choosing = dir.join("choosing-a-method.md");
+        write_text(&choosing, &self.choosing_a_method())?;
+        written.push(choosing);
+        Ok(written)
+    }
+
+    fn readme(&self, charts: &[(String, String, String, &str)]) -> String {
+        let mut s = format!(
+            "# Sweep results\n\n{} scenes × {} methods × {} filters at {}x{}, each render \
+             timed {} time(s) (median and spread), each measured against the reference \
+             (rendered once per scene × filter).\n\n",
+            self.scenes.len(),
+            self.methods.len(),
+            self.filters.len(),
+            self.width,
+            self.height,
+            self.repeats
+        );
+        s.push_str(
+            "## Files\n\n\
+             - `sweep.csv`: one row per scene × filter × method, every figure a column \
+             (times in seconds: `time_median_s`, `time_min_s`, `time_max_s`; `time_vs_point`; \
+             `bytes_per_pixel`; counters; `rmse`, `psnr_db`, `max_abs`, `edge_rmse`, \
+             `edge_max_abs`, `energy_relative`, `ssim`).\n\
+             - `sweep.json`: the same rows plus the seam figure (tessellated-plane), the \
+             methods' notes and the references (time, standard error, how computed).\n\
+             - `choosing-a-method.md`: the Pareto choices (time vs RMSE) per scene and \
+             filter, a markdown table.\n\
+             - `charts/SCENE/FILTER-*.png` and `.svg`: the charts below; `charts/all/` \
+             aggregates the scenes (time summed over the scenes, RMSE and bytes per pixel \
+             averaged; only methods measured on every scene).\n\n\
+             ## Charts\n\n\
+             - `time-vs-error`: median wall time per render against RMSE, log–log, one \
+             series per method family; the Pareto front (no other method both faster and \
+             more accurate) is joined by a grey band and ringed.\n\
+             - `memory-vs-error`: working bytes per pixel against RMSE, log–log, the same \
+             way.\n\
+             - `error-vs-knob`: RMSE against each knob of a method (supersample grid and \
+             jittered sub-samples per axis, scanline sub-scanlines, records K and mask \
+             bits…), one line per knob series, the other knobs fixed as in the series name \
+             (`*` marks the knob); overflow counts are written beside points that \
+             overflowed.\n\n\
+             On the log axes an error of exactly zero is drawn at the axis floor.\n\n\
+             | chart | scene | filter |\n| --- | --- | --- |\n",
+        );
+        for (slug, title, filter, kind) in charts {
+            s.push_str(&format!(
+                "| [{kind}](charts/{slug}/{filter}-{kind}.png) ([svg](charts/{slug}/{filter}-{kind}.svg)) | {title} | {filter} |\n"
+            ));
+        }
+        s
+    }
+
+    /// The Pareto choices of time against RMSE for every scene and filter (and all scenes
+    /// together), as markdown: the README's "Choosing a method" section.
+    pub fn choosing_a_method(&self) -> String {
+        let mut s = format!(
+            "Measured at {}x{}, median of {} render(s), RMSE in linear light against the \
+             reference. Each row is on the Pareto front of time against RMSE for its scene \
+             and filter: no other method measured is both faster and more accurate. Read a \
+             scene's rows top to bottom as \"more time buys less error\".\n\n",
+            self.width, self.height, self.repeats
+        );
+        let header = [
+            "scene",
+            "filter",
+            "method",
+            "time ms",
+            "× point",
+            "bytes/px",
+            "RMSE",
+            "edge RMSE",
+        ];
+        let mut rows = Vec::new();
+        for g in self.groups() {
+            let pts: Vec<(f64, f64)> = g.rows.iter().map(|m| (m.time_median_s, m.rmse)).collect();
+            for i in pareto_front(&pts) {
+                let m = &g.rows[i];
+                rows.push(vec![
+                    g.title.clone(),
+                    g.filter.clone(),
+                    format!("`{}`", m.spec),
+                    sig3(m.time_median_s * 1e3),
+                    sig3(m.time_vs_point),
+                    sig3(m.bytes_per_pixel),
+                    sig3(m.rmse),
+                    sig3(m.edge_rmse),
+                ]);
+            }
+        }
+        s.push_str(&markdown_table(&header, &rows));
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grids_in_both_forms() {
+        let text = "point  # the baseline\n\n  scanline/4\n# records/k=2\n";
+        assert_eq!(parse_grid(text).unwrap(), ["point", "scanline/4"]);
+        assert_eq!(
+            parse_grid(r#"["point", "supersample/grid:2"]"#).unwrap(),
+            ["point", "supersample/grid:2"]
+        );
+        assert_eq!(
+            parse_grid(r#"{"methods": ["scanline/1"]}"#).unwrap(),
+            ["scanline/1"]
+        );
+        assert!(parse_grid(r#"{"method": 3}"#).is_err());
+    }
+
+    #[test]
+    fn the_default_grid_parses_where_built() {
+        let specs = parse_grid(DEFAULT_GRID).unwrap();
+        let (methods, skipped) = super::super::parse_methods(&specs);
+        assert_eq!(methods.len() + skipped.len(), specs.len());
+        // Everything but records and priority is built on every branch.
+        assert!(methods.len() >= 20, "{}", methods.len());
+        for s in &skipped {
+            assert!(s.contains("records") || s.contains("priority"), "{s}");
+        }
+    }
+}
