@@ -259,8 +259,8 @@ impl Cost {
 }
 
 /// `all scenes` aggregate of rows of one filter: per spec, the time summed over the scenes
-/// (the cost of rendering all of them), the bytes per pixel and RMSE averaged, overflows
-/// summed. Only specs measured on every scene are kept.
+/// (the cost of rendering all of them; relative to point's summed time), the bytes per
+/// pixel and RMSE averaged, the max error the largest, overflows summed. Only specs measured on every scene are kept.
 fn aggregate(rows: &[&Measurement], scenes: usize) -> Vec<Measurement> {
     let mut by_spec: BTreeMap<&str, Vec<&Measurement>> = BTreeMap::new();
     for m in rows {
@@ -280,6 +280,9 @@ fn aggregate(rows: &[&Measurement], scenes: usize) -> Vec<Measurement> {
         a.edge_rmse = mean(|m| m.edge_rmse);
         a.max_abs = ms.iter().map(|m| m.max_abs).fold(0.0, f64::max);
         a.overflows = ms.iter().map(|m| m.overflows).sum();
+        // point's time on each scene is `time_median_s / time_vs_point`.
+        let point_total: f64 = ms.iter().map(|m| m.time_median_s / m.time_vs_point).sum();
+        a.time_vs_point = a.time_median_s / point_total;
         out.push(a);
     }
     out
@@ -297,7 +300,7 @@ fn families(rows: &[&Measurement]) -> Vec<String> {
 }
 
 /// Cost-vs-RMSE chart of `rows`, one series per family, the Pareto front marked.
-fn cost_chart(title: &str, rows: &[&Measurement], cost: Cost) -> Chart {
+fn cost_chart(title: &str, rows: &[&Measurement], cost: Cost, total: bool) -> Chart {
     let series = families(rows)
         .into_iter()
         .map(|f| Series {
@@ -315,6 +318,7 @@ fn cost_chart(title: &str, rows: &[&Measurement], cost: Cost) -> Chart {
     Chart {
         title: title.to_string(),
         x_label: match cost {
+            Cost::Time if total => "sum over the scenes of the median wall time, s (log)".into(),
             Cost::Time => "median wall time per render, s (log)".into(),
             Cost::Memory => "working memory, bytes per pixel (log)".into(),
         },
@@ -381,6 +385,9 @@ fn knob_chart(title: &str, rows: &[&Measurement]) -> Option<Chart> {
     })
 }
 
+/// Chart folder of the all-scenes aggregate.
+const ALL: &str = "all-scenes";
+
 /// A group of rows one set of charts is drawn for.
 struct Group {
     /// Folder name under `charts/`.
@@ -397,7 +404,7 @@ impl SweepResult {
             let of_filter: Vec<&Measurement> =
                 self.rows.iter().filter(|m| &m.filter == filter).collect();
             out.push(Group {
-                slug: "all".into(),
+                slug: ALL.into(),
                 title: format!("all {} scenes", self.scenes.len()),
                 filter: filter.clone(),
                 rows: aggregate(&of_filter, self.scenes.len()),
@@ -436,7 +443,7 @@ impl SweepResult {
             create_dir(&folder)?;
             let rows: Vec<&Measurement> = g.rows.iter().collect();
             let size = format!("{}x{}", self.width, self.height);
-            let what = if g.slug == "all" {
+            let what = if g.slug == ALL {
                 "total time over the scenes, mean RMSE"
             } else {
                 "median time"
@@ -448,6 +455,7 @@ impl SweepResult {
                         &format!("{} ({size}, {}): time vs RMSE, {what}", g.title, g.filter),
                         &rows,
                         Cost::Time,
+                        g.slug == ALL,
                     )),
                 ),
                 (
@@ -456,6 +464,7 @@ impl SweepResult {
                         &format!("{} ({size}, {}): bytes/pixel vs RMSE", g.title, g.filter),
                         &rows,
                         Cost::Memory,
+                        g.slug == ALL,
                     )),
                 ),
             ];
@@ -504,7 +513,7 @@ impl SweepResult {
              methods' notes and the references (time, standard error, how computed).\n\
              - `choosing-a-method.md`: the Pareto choices (time vs RMSE) per scene and \
              filter, a markdown table.\n\
-             - `charts/SCENE/FILTER-*.png` and `.svg`: the charts below; `charts/all/` \
+             - `charts/SCENE/FILTER-*.png` and `.svg`: the charts below; `charts/all-scenes/` \
              aggregates the scenes (time summed over the scenes, RMSE and bytes per pixel \
              averaged; only methods measured on every scene).\n\n\
              ## Charts\n\n\
