@@ -61,7 +61,7 @@ pub fn run(args: AnimateArgs) -> Result<(), Box<dyn std::error::Error>> {
         let s = &t.summary;
         println!(
             "{:40} mean error {:.3e}  flicker max {:.3e} mean {:.3e}  temporal error mean {:.3e}{}",
-            t.spec,
+            prefilter::lab::short_spec(&t.spec),
             s.mean_error,
             s.max_flicker,
             s.mean_flicker,

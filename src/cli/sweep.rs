@@ -154,7 +154,9 @@ pub fn run_gallery(args: GalleryArgs) -> Result<(), Box<dyn std::error::Error>> 
     for c in &g.continuity {
         println!(
             "continuity {:40} max {:8.3}  mean {:.4}  (|Δimage| per px of motion)",
-            c.spec, c.max_per_px, c.mean_per_px
+            lab::short_spec(&c.spec),
+            c.max_per_px,
+            c.mean_per_px
         );
     }
     println!("wrote {} files to {}", written.len(), args.output.display());

@@ -331,7 +331,7 @@ impl Animation {
             let combined: Vec<LinearImage> = frames
                 .iter()
                 .zip(&self.frames[0])
-                .map(|(a, r)| side_by_side(a, r, [&t.spec, "reference"], zoom))
+                .map(|(a, r)| side_by_side(a, r, [&super::short_spec(&t.spec), "reference"], zoom))
                 .collect();
             let path = dir.join(format!("{}.gif", file_stem(&t.spec)));
             write_gif(&combined, &path)?;
@@ -375,7 +375,7 @@ impl Animation {
                 .iter()
                 .filter_map(|t| {
                     get(t).map(|v| Series {
-                        name: t.spec.clone(),
+                        name: super::short_spec(&t.spec),
                         points: v
                             .iter()
                             .enumerate()

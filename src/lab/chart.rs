@@ -272,7 +272,8 @@ impl Chart {
                 });
             chart
                 .draw_series(s.annotations.iter().map(|&(p, ref text)| {
-                    Text::new(text.clone(), place(p), (FAMILY, 12).into_font().color(&c))
+                    EmptyElement::at(place(p))
+                        + Text::new(text.clone(), (6, -14), (FAMILY, 12).into_font().color(&c))
                 }))
                 .map_err(err)?;
         }

@@ -188,7 +188,7 @@ fn sheet_label(m: &Measurement) -> String {
     if m.family == "reference" {
         "reference".into()
     } else {
-        m.spec.clone()
+        m.name.clone()
     }
 }
 
@@ -212,7 +212,7 @@ impl Comparison {
             .iter()
             .map(|m| {
                 vec![
-                    m.spec.clone(),
+                    m.name.clone(),
                     m.label.clone(),
                     sig3(m.time_median_s * 1e3),
                     format!("{}x", sig3(m.time_vs_point)),
@@ -255,6 +255,9 @@ impl Comparison {
         written.push(json);
         for (m, img) in self.rows.iter().zip(&self.images) {
             let path = dir.join(format!("{}.png", file_stem(&sheet_label(m))));
+            if written.contains(&path) {
+                continue;
+            }
             write_image(img, &path)?;
             written.push(path);
         }

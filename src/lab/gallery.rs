@@ -152,7 +152,7 @@ impl Gallery {
                 .filter(|m| m.family != "reference")
                 .map(|m| {
                     let mut r = vec![
-                        format!("`{}`", m.spec),
+                        format!("`{}`", m.name),
                         sig3(m.rmse),
                         sig3(m.max_abs),
                         sig3(m.edge_rmse),
@@ -188,7 +188,7 @@ impl Gallery {
                 .iter()
                 .map(|c| {
                     vec![
-                        format!("`{}`", c.spec),
+                        format!("`{}`", super::short_spec(&c.spec)),
                         sig3(c.max_per_px),
                         sig3(c.mean_per_px),
                     ]

@@ -26,6 +26,8 @@ pub struct Measurement {
     pub height: u32,
     /// Canonical method spec ([`Method::spec`]).
     pub spec: String,
+    /// The spec shortened by [`super::short_spec`], for tables and labels.
+    pub name: String,
     /// The spec's name (`supersample`, `scanline`, …).
     pub family: String,
     /// The method's own label with its parameters (`RenderStats::method`).
@@ -210,6 +212,7 @@ pub fn from_report(
         width: screen.width,
         height: screen.height,
         spec: method.spec(),
+        name: super::short_spec(&method.spec()),
         family: super::family(method),
         label: s.method.clone(),
         repeats: times.len(),

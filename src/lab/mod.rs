@@ -131,7 +131,9 @@ pub struct Knob {
     pub series: String,
 }
 
-/// The numeric options of a canonical spec: `key=NUMBER`, `key:NUMBER` or a bare `NUMBER`.
+/// The numeric options of a canonical spec: in each `/`-separated option, `key=VALUE` or a
+/// bare `VALUE`, every `:`-separated piece of `VALUE` that is a number (`grid:4`, `k=8`,
+/// `coverage=table:256:4`, a bare `16`).
 ///
 /// ```
 /// use prefilter::lab::knobs;
@@ -140,38 +142,81 @@ pub struct Knob {
 /// assert_eq!((k[0].name.as_str(), k[0].value), ("jittered", 4.0));
 /// assert_eq!(k[0].series, "supersample/jittered:*/weights=kernel");
 /// assert_eq!(knobs("scanline/16")[0].series, "scanline/*");
+/// let t = knobs("records/coverage=table:256:4");
+/// assert_eq!(t[1].name, "coverage=table:256");
+/// assert_eq!(t[1].series, "records/coverage=table:256:*");
 /// ```
 pub fn knobs(spec: &str) -> Vec<Knob> {
     let parts: Vec<&str> = spec.split('/').collect();
     let family = parts.first().copied().unwrap_or_default();
     let mut out = Vec::new();
     for (i, part) in parts.iter().enumerate().skip(1) {
-        let (name, sep, value) = if let Some((k, v)) = part.split_once('=') {
-            (k, "=", v)
-        } else if let Some((k, v)) = part.split_once(':') {
-            (k, ":", v)
-        } else {
-            (family, "", *part)
+        let (key, value) = match part.split_once('=') {
+            Some((k, v)) => (Some(k), v),
+            None => (None, *part),
         };
-        let Ok(v) = value.parse::<f64>() else {
-            continue;
-        };
-        if !v.is_finite() {
-            continue;
+        let pieces: Vec<&str> = value.split(':').collect();
+        for (j, piece) in pieces.iter().enumerate() {
+            let Ok(v) = piece.parse::<f64>() else {
+                continue;
+            };
+            if !v.is_finite() {
+                continue;
+            }
+            let head = pieces[..j].join(":");
+            let name = match (key, j) {
+                (Some(k), 0) => k.to_string(),
+                (Some(k), _) => format!("{k}={head}"),
+                (None, 0) => family.to_string(),
+                (None, _) => head,
+            };
+            let mut replaced: Vec<&str> = pieces.clone();
+            replaced[j] = "*";
+            let replaced = replaced.join(":");
+            let mut series: Vec<String> = parts.iter().map(|p| p.to_string()).collect();
+            series[i] = match key {
+                Some(k) => format!("{k}={replaced}"),
+                None => replaced,
+            };
+            out.push(Knob {
+                name,
+                value: v,
+                series: series.join("/"),
+            });
         }
-        let mut series: Vec<String> = parts.iter().map(|p| p.to_string()).collect();
-        series[i] = if sep.is_empty() {
-            "*".to_string()
-        } else {
-            format!("{name}{sep}*")
-        };
-        out.push(Knob {
-            name: name.to_string(),
-            value: v,
-            series: series.join("/"),
-        });
     }
     out
+}
+
+/// A short name for a canonical spec: its first option always, later options only where
+/// they differ from the method's defaults (the spec of the bare family name), by position —
+/// `records/k=8/mask=64/depth=plane/…` → `records/k=8/mask=64` when the rest are defaults.
+/// A spec whose family does not parse alone is returned whole.
+///
+/// ```
+/// use prefilter::lab::short_spec;
+/// assert_eq!(short_spec("supersample/grid:4/weights=kernel"), "supersample/grid:4");
+/// assert_eq!(short_spec("supersample/grid:4/weights=pattern"), "supersample/grid:4/weights=pattern");
+/// assert_eq!(short_spec("scanline/*"), "scanline/*");
+/// assert_eq!(short_spec("point"), "point");
+/// ```
+pub fn short_spec(spec: &str) -> String {
+    let parts: Vec<&str> = spec.split('/').collect();
+    let Ok(default) = parts[0].parse::<Method>() else {
+        return spec.to_string();
+    };
+    let default = default.spec();
+    let defaults: Vec<&str> = default.split('/').collect();
+    if defaults.len() != parts.len() {
+        return spec.to_string();
+    }
+    parts
+        .iter()
+        .enumerate()
+        .filter(|&(i, p)| i <= 1 || *p != defaults[i])
+        .map(|(_, p)| *p)
+        .collect::<Vec<_>>()
+        .join("/")
 }
 
 /// A spec as a file-name stem: `/`, `:` and `=` become `_`, `-` and `-`.

@@ -37,8 +37,9 @@ use super::{LabError, Measurement, create_dir, knobs, reference_method, write_te
 
 /// The default grid: every knob series the methods have. Supersample: grid 1…8, jittered 2,
 /// 4, 8, rotated grid and Crow's two discrete kernels; scanline: 1, 2, 4, 16, 64
-/// sub-scanlines; records: K and mask-bit series; priority. Specs of methods not built yet
-/// are skipped at run time.
+/// sub-scanlines; records: K and mask-bit series, depth mode, coverage evaluator with table
+/// size and sub-scanline series, tagging off; priority with and without adjacency. Specs of
+/// methods not built are skipped at run time with a warning.
 pub const DEFAULT_GRID: &str = "\
 # The default sweep grid: one method spec per line (see `prefilter render --help`).
 point
@@ -61,16 +62,29 @@ scanline/2
 scanline/4
 scanline/16
 scanline/64
-# records: K (fragments kept per pixel) and mask bits, each a series with the other fixed
+# records: K (fragments kept exactly per pixel) and mask bits, each a series with the other
+# knobs at their defaults (k=8, mask=256, depth=plane, coverage=exact, tagging=on)
 records/k=1
 records/k=2
 records/k=4
 records/k=8
+records/k=16
 records/mask=16
 records/mask=64
-records/mask=256
 records/mask=1024
+# records: depth kept per fragment, coverage evaluator (Crow's tables: entries and
+# sub-scanlines; weighted masks: bits), and records everywhere instead of at tagged pixels
+records/depth=center
+records/coverage=table:64:4
+records/coverage=table:256:4
+records/coverage=table:1024:4
+records/coverage=table:256:1
+records/coverage=table:256:16
+records/coverage=mask:64
+records/coverage=mask:256
+records/tagging=off
 priority
+priority/adjacency
 ";
 
 /// Filters of the default sweep: the box (area coverage) and Crow's two-interval tent.
@@ -364,7 +378,7 @@ fn knob_chart(title: &str, rows: &[&Measurement]) -> Option<Chart> {
     let series: Vec<Series> = knob_series(rows)
         .into_iter()
         .map(|(spec, pts)| Series {
-            name: spec,
+            name: super::short_spec(&spec),
             points: pts.iter().map(|p| (p.value, p.rmse)).collect(),
             line: true,
             annotations: pts
@@ -566,7 +580,7 @@ impl SweepResult {
                 rows.push(vec![
                     g.title.clone(),
                     g.filter.clone(),
-                    format!("`{}`", m.spec),
+                    format!("`{}`", m.name),
                     sig3(m.time_median_s * 1e3),
                     sig3(m.time_vs_point),
                     sig3(m.bytes_per_pixel),
@@ -604,10 +618,11 @@ mod tests {
         let specs = parse_grid(DEFAULT_GRID).unwrap();
         let (methods, skipped) = super::super::parse_methods(&specs);
         assert_eq!(methods.len() + skipped.len(), specs.len());
-        // Everything but records and priority is built on every branch.
-        assert!(methods.len() >= 20, "{}", methods.len());
-        for s in &skipped {
-            assert!(s.contains("records") || s.contains("priority"), "{s}");
-        }
+        assert!(skipped.is_empty(), "{skipped:?}");
+        assert_eq!(
+            methods.len(),
+            specs.len(),
+            "no two specs of the grid are the same method"
+        );
     }
 }
