@@ -55,7 +55,7 @@ fn compare_writes_table_csv_json_images_and_sheet_and_orders_the_errors() {
 
     let table = c.table();
     for m in &c.rows {
-        assert!(table.contains(&m.spec), "{table}");
+        assert!(table.contains(&m.name), "{table}");
     }
     assert!(table.contains("RMSE") && table.contains("vs point") && table.contains("B/px"));
 

@@ -65,7 +65,7 @@ fn a_small_sweep_writes_csv_json_and_charts() {
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(header, CSV_COLUMNS);
-    let text_columns = ["scene", "filter", "spec", "family", "label"];
+    let text_columns = ["scene", "filter", "spec", "name", "family", "label"];
     let mut rows = 0;
     for line in lines {
         let fields: Vec<&str> = line.split(',').collect();
@@ -186,6 +186,7 @@ fn a_still_scene_has_no_temporal_error_and_no_flicker() {
     for t in &anim.tracks {
         assert_eq!(t.temporal_error, [0.0, 0.0], "{}", t.spec);
         assert_eq!(t.flicker, [0.0, 0.0], "{}", t.spec);
+        assert_eq!(t.flicker_vs_reference, [0.0, 0.0], "{}", t.spec);
         assert_eq!(t.per_frame_error.len(), 3);
     }
 }
@@ -268,7 +269,13 @@ fn a_rising_horizontal_edge_crawls_under_point_sampling_only() {
     assert_eq!(gif.into_frames().count(), 9);
     let csv = std::fs::read_to_string(dir.join("temporal.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 3 * 9);
-    for chart in ["error", "flicker", "crawl", "temporal-error"] {
+    for chart in [
+        "error",
+        "flicker",
+        "flicker-vs-reference",
+        "crawl",
+        "temporal-error",
+    ] {
         let p = dir.join(format!("{chart}.png"));
         assert!(written.contains(&p), "{chart}");
         assert!(colours(&p) > 2, "{chart}");

@@ -60,11 +60,11 @@ pub fn run(args: AnimateArgs) -> Result<(), Box<dyn std::error::Error>> {
     for t in &anim.tracks {
         let s = &t.summary;
         println!(
-            "{:40} mean error {:.3e}  flicker max {:.3e} mean {:.3e}  temporal error mean {:.3e}{}",
+            "{:24} mean error {:.3e}  flicker max {:.3e} (vs reference {:.3e})  temporal error mean {:.3e}{}",
             prefilter::lab::short_spec(&t.spec),
             s.mean_error,
             s.max_flicker,
-            s.mean_flicker,
+            s.max_flicker_vs_reference,
             s.mean_temporal_error,
             s.max_abs_crawl
                 .map_or(String::new(), |c| format!("  crawl max {c:.3} px"))

@@ -5,11 +5,13 @@
 //! moving-image artefacts show: the slender triangle "breaking up" and small objects
 //! "scintillating" (p. 800: "such an object ... will flash on and off" as it moves).
 //!
-//! - **Flicker** is measured over the whole image: in `small-objects` and `slender-triangle`
-//!   the objects only move (and turn), so the true total intensity is constant and any
-//!   flicker is the method's. In scenes where area enters or leaves the image
-//!   (`picket-fence`, `horizontal-edge`) the reference's own flicker is the true change:
-//!   compare against its row.
+//! - **Flicker** is measured over the whole image. In `slender-triangle` the object only
+//!   moves and turns, so the true total intensity is constant and any flicker is the
+//!   method's; in `small-objects` nearly so (objects at different depths sometimes overlap,
+//!   and a few near the border leave the image). Where area truly enters, leaves or is hidden
+//!   (`picket-fence`, `horizontal-edge`, overlaps) the reference's own flicker is the true
+//!   change, so each track also has **flicker against the reference**,
+//!   `|ΔE_method − ΔE_reference|`, which is zero for a correct method in every scene.
 //! - **Crawl** is measured where the scene is one axis-aligned bright rectangle reaching past
 //!   the bottom of the image (`horizontal-edge`): the apparent top edge from column sums over
 //!   the columns whose footprint lies inside the rectangle, minus the true top (the polygon's
@@ -95,6 +97,7 @@ pub struct TemporalSummary {
     pub mean_error: f64,
     pub max_flicker: f64,
     pub mean_flicker: f64,
+    pub max_flicker_vs_reference: f64,
     /// Largest |crawl|, px (when crawl is defined).
     pub max_abs_crawl: Option<f64>,
     pub mean_temporal_error: f64,
@@ -110,6 +113,8 @@ pub struct Track {
     pub per_frame_error: Vec<f64>,
     /// `|E(t) − E(t−1)|` for frames 1…, whole image.
     pub flicker: Vec<f64>,
+    /// `|ΔE_method(t) − ΔE_reference(t)|` for frames 1….
+    pub flicker_vs_reference: Vec<f64>,
     /// Apparent minus true edge row, per frame, px.
     pub crawl: Option<Vec<f64>>,
     /// Frame-to-frame difference minus the reference's, RMSE, for frames 1….
@@ -154,6 +159,15 @@ pub fn track(
 ) -> Result<Track, TemporalError> {
     let per_frame_error = temporal::per_frame_error(frames, reference)?;
     let flicker = temporal::flicker(frames, None)?;
+    let totals = |f: &[LinearImage]| {
+        f.iter()
+            .map(|i| temporal::total_intensity(i, None))
+            .collect::<Result<Vec<f64>, _>>()
+    };
+    let (mine, theirs) = (totals(frames)?, totals(reference)?);
+    let flicker_vs_reference: Vec<f64> = (1..mine.len().min(theirs.len()))
+        .map(|t| ((mine[t] - mine[t - 1]) - (theirs[t] - theirs[t - 1])).abs())
+        .collect();
     let temporal_error = temporal::temporal_error(frames, reference)?;
     let crawl = crawl.and_then(|(c, truth)| {
         temporal::crawl(frames, c.columns.clone(), c.background, c.foreground, truth)
@@ -162,6 +176,7 @@ pub fn track(
         mean_error: mean(&per_frame_error),
         max_flicker: max(&flicker),
         mean_flicker: mean(&flicker),
+        max_flicker_vs_reference: max(&flicker_vs_reference),
         max_abs_crawl: crawl
             .as_ref()
             .map(|c| c.iter().map(|v| v.abs()).fold(0.0, f64::max)),
@@ -173,6 +188,7 @@ pub fn track(
         label,
         per_frame_error,
         flicker,
+        flicker_vs_reference,
         crawl,
         temporal_error,
         summary,
@@ -320,9 +336,10 @@ pub fn write_gif(frames: &[LinearImage], path: &Path) -> Result<(), LabError> {
 }
 
 impl Animation {
-    /// Writes one GIF per method (`SPEC.gif`, the method beside the reference),
-    /// `temporal.csv`, `temporal.json` and the charts `error`, `flicker`, `temporal-error`
-    /// and (where defined) `crawl`, PNG and SVG; returns the paths written.
+    /// Writes one GIF per method (named after its short spec, the method beside the
+    /// reference), `temporal.csv`, `temporal.json` and the charts `error`, `flicker`,
+    /// `flicker-vs-reference`, `temporal-error` and (where defined) `crawl`, PNG and SVG;
+    /// returns the paths written.
     pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>, LabError> {
         create_dir(dir)?;
         let mut written = Vec::new();
@@ -333,7 +350,7 @@ impl Animation {
                 .zip(&self.frames[0])
                 .map(|(a, r)| side_by_side(a, r, [&super::short_spec(&t.spec), "reference"], zoom))
                 .collect();
-            let path = dir.join(format!("{}.gif", file_stem(&t.spec)));
+            let path = dir.join(format!("{}.gif", file_stem(&super::short_spec(&t.spec))));
             write_gif(&combined, &path)?;
             written.push(path);
         }
@@ -343,7 +360,7 @@ impl Animation {
         let json = dir.join("temporal.json");
         write_text(&json, &serde_json::to_string_pretty(self)?)?;
         written.push(json);
-        let charts: [(&str, &str, Figure, usize); 4] = [
+        let charts: [(&str, &str, Figure, usize); 5] = [
             (
                 "error",
                 "RMSE against the reference",
@@ -354,6 +371,12 @@ impl Animation {
                 "flicker",
                 "|Δ total intensity| from the previous frame",
                 |t| Some(t.flicker.clone()),
+                1,
+            ),
+            (
+                "flicker-vs-reference",
+                "|Δ total intensity − the reference's|",
+                |t| Some(t.flicker_vs_reference.clone()),
                 1,
             ),
             (
@@ -404,9 +427,10 @@ impl Animation {
         Ok(written)
     }
 
-    /// One row per method and frame: `spec,frame,t,error,flicker,crawl,temporal_error`;
-    /// flicker and temporal error are the change from the previous frame (`NaN` at frame 0),
-    /// crawl `NaN` where undefined.
+    /// One row per method and frame:
+    /// `spec,frame,t,error,flicker,flicker_vs_reference,crawl,temporal_error`; the flickers
+    /// and temporal error are the change from the previous frame (`NaN` at frame 0), crawl
+    /// `NaN` where undefined.
     pub fn csv(&self) -> String {
         let mut rows = Vec::new();
         for t in &self.tracks {
@@ -426,6 +450,7 @@ impl Animation {
                         .unwrap_or(f64::NAN)
                         .to_string(),
                     prev(&t.flicker).to_string(),
+                    prev(&t.flicker_vs_reference).to_string(),
                     t.crawl
                         .as_ref()
                         .and_then(|c| c.get(k).copied())
