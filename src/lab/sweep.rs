@@ -62,16 +62,19 @@ scanline/2
 scanline/4
 scanline/16
 scanline/64
-# records: K (fragments kept exactly per pixel) and mask bits, each a series with the other
-# knobs at their defaults (k=8, mask=256, depth=plane, coverage=exact, tagging=on)
+# records: K (fragments kept exactly per pixel), a series with the other knobs at their
+# defaults (k=8, mask=256, depth=plane, coverage=exact, tagging=on, resolve=geometry)
 records/k=1
 records/k=2
 records/k=4
 records/k=8
 records/k=16
-records/mask=16
-records/mask=64
-records/mask=1024
+# records with the mask resolve (visibility by counting sub-sample bits): the mask-bit series,
+# the cheap end of the trade-off against the exact geometric resolve above
+records/resolve=masks/mask=16
+records/resolve=masks/mask=64
+records/resolve=masks
+records/resolve=masks/mask=1024
 # records: depth kept per fragment, coverage evaluator (Crow's tables: entries and
 # sub-scanlines; weighted masks: bits), and records everywhere instead of at tagged pixels
 records/depth=center
