@@ -23,6 +23,35 @@ impl FromStr for Size {
     }
 }
 
+/// What to render, shared by `render` and `compare`: the scene, the filter, the size and the
+/// animation time.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SceneArgs {
+    /// A built-in scene name (see `prefilter scenes`) or a .gltf/.glb file.
+    pub scene: String,
+    /// Reconstruction filter: box, tent1, tent2, gaussian, mitchell.
+    #[arg(long, short, default_value = "box")]
+    pub filter: prefilter::filter::Filter,
+    /// Image size WxH (default: the scene's own).
+    #[arg(long)]
+    pub size: Option<Size>,
+    /// Animation time of a built-in scene.
+    #[arg(
+        short = 't',
+        long = "time",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    pub time: f64,
+}
+
+impl SceneArgs {
+    /// The size as `(width, height)`.
+    pub fn size(&self) -> Option<(u32, u32)> {
+        self.size.map(|Size(w, h)| (w, h))
+    }
+}
+
 /// Options of the glTF loader that every scene-taking command accepts.
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct GltfArgs {

@@ -3,37 +3,22 @@
 
 use std::path::PathBuf;
 
-use prefilter::filter::Filter;
 use prefilter::geometry::project;
 use prefilter::lab::{self, DEFAULT_METHODS, compare::CompareOptions};
 use prefilter::raster::Method;
 use prefilter::raster::reference::ReferenceOptions;
 use prefilter::scene::source::SceneSource;
 
-use super::args::{GltfArgs, Size};
+use super::args::{GltfArgs, SceneArgs};
 
 #[derive(clap::Args, Debug)]
 pub struct CompareArgs {
-    /// A built-in scene name (see `prefilter scenes`) or a .gltf/.glb file.
-    pub scene: String,
+    #[command(flatten)]
+    pub view: SceneArgs,
     /// Method specs, comma-separated (default: point, supersample/grid:4, scanline and every
     /// other method built; see README, "Methods").
     #[arg(long, value_delimiter = ',')]
     pub methods: Option<Vec<String>>,
-    /// Reconstruction filter: box, tent1, tent2, gaussian, mitchell.
-    #[arg(long, short, default_value = "box")]
-    pub filter: Filter,
-    /// Image size WxH (default: the scene's own).
-    #[arg(long)]
-    pub size: Option<Size>,
-    /// Animation time of a built-in scene.
-    #[arg(
-        short = 't',
-        long = "time",
-        default_value_t = 0.0,
-        allow_negative_numbers = true
-    )]
-    pub time: f64,
     /// The reference's supersampler samples per pixel, where it cannot be exact.
     #[arg(long, value_name = "N", default_value_t = ReferenceOptions::DEFAULT.samples_per_pixel)]
     pub reference_samples: u32,
@@ -68,21 +53,17 @@ pub fn methods_or_default(
 }
 
 pub fn run(args: CompareArgs) -> Result<(), Box<dyn std::error::Error>> {
-    let source = SceneSource::parse(&args.scene)?;
+    let source = SceneSource::parse(&args.view.scene)?;
     let methods = methods_or_default(&args.methods)?;
     if methods.is_empty() {
         return Err("no methods to compare".into());
     }
-    let scene = source.load(
-        args.size.map(|Size(w, h)| (w, h)),
-        args.time,
-        &args.gltf.options(),
-    )?;
+    let scene = source.load(args.view.size(), args.view.time, &args.gltf.options())?;
     prefilter::raster::check_image_size(scene.width, scene.height)?;
     let screen = project(&scene, scene.width, scene.height);
     let options = CompareOptions {
         methods,
-        filter: args.filter,
+        filter: args.view.filter,
         reference_samples: args.reference_samples,
         repeats: args.repeats.max(1),
     };

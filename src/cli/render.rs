@@ -3,18 +3,17 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use prefilter::filter::Filter;
 use prefilter::geometry::project;
 use prefilter::imaging::encode::{TransferCurve, write_image_with};
 use prefilter::raster::Method;
 use prefilter::scene::source::SceneSource;
 
-use super::args::{GltfArgs, Size};
+use super::args::{GltfArgs, SceneArgs};
 
 #[derive(clap::Args, Debug)]
 pub struct RenderArgs {
-    /// A built-in scene name (see `prefilter scenes`) or a .gltf/.glb file.
-    pub scene: String,
+    #[command(flatten)]
+    pub view: SceneArgs,
     /// Method, optionally with knobs: point, supersample[/PATTERN], scanline[/N], ...
     /// (see README, "Methods").
     #[arg(long, short, default_value = "records")]
@@ -22,20 +21,6 @@ pub struct RenderArgs {
     /// Supersampling grid N×N (shorthand for --method supersample/grid:N).
     #[arg(long, value_name = "N")]
     pub samples: Option<u32>,
-    /// Reconstruction filter: box, tent1, tent2, gaussian, mitchell.
-    #[arg(long, short, default_value = "box")]
-    pub filter: Filter,
-    /// Image size WxH (default: the scene's own).
-    #[arg(long)]
-    pub size: Option<Size>,
-    /// Animation time of a built-in scene.
-    #[arg(
-        short = 't',
-        long = "time",
-        default_value_t = 0.0,
-        allow_negative_numbers = true
-    )]
-    pub time: f64,
     /// Output file: .png (8-bit through --transfer) or .exr (linear f32). Default SCENE.png.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
@@ -50,23 +35,23 @@ pub struct RenderArgs {
 }
 
 pub fn run(args: RenderArgs) -> Result<(), Box<dyn std::error::Error>> {
-    let source = SceneSource::parse(&args.scene)?;
+    let source = SceneSource::parse(&args.view.scene)?;
     let method: Method = match args.samples {
         Some(n) if args.method == "supersample" => format!("supersample/grid:{n}").parse()?,
         Some(_) => return Err("--samples goes with --method supersample".into()),
         None => args.method.parse()?,
     };
-    let size = args.size.map(|Size(w, h)| (w, h));
+    let size = args.view.size();
     // Refuse a requested size before the scene is built at it; a file's own size is checked
     // once it is known.
     if let Some((w, h)) = size {
         prefilter::raster::check_image_size(w, h)?;
     }
-    let scene = source.load(size, args.time, &args.gltf.options())?;
+    let scene = source.load(size, args.view.time, &args.gltf.options())?;
     prefilter::raster::check_image_size(scene.width, scene.height)?;
     let screen = project(&scene, scene.width, scene.height);
     let start = Instant::now();
-    let rendered = method.render(&screen, args.filter);
+    let rendered = method.render(&screen, args.view.filter);
     let elapsed = start.elapsed();
     let output = args
         .output
@@ -82,7 +67,7 @@ pub fn run(args: RenderArgs) -> Result<(), Box<dyn std::error::Error>> {
         scene.width,
         scene.height,
         rendered.stats.method,
-        args.filter,
+        args.view.filter,
         elapsed.as_secs_f64() * 1e3,
         screen.polygons.len(),
         rendered.stats.bytes_per_pixel,
