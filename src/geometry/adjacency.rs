@@ -118,7 +118,7 @@ impl Adjacency {
     /// Builds the list. An edge has a neighbour when exactly one other edge joins the same two
     /// welded vertices in the opposite direction (a consistently oriented manifold edge);
     /// edges shared by three or more polygons, or by two polygons running the same direction,
-    /// are left without one.
+    /// are left without one. Edges are matched by sorting, not hashing.
     pub fn build(scene: &ScreenScene) -> Self {
         let (class, welded_vertices) = weld(scene);
         let mut offsets = Vec::with_capacity(scene.polygons.len() + 1);
@@ -126,31 +126,29 @@ impl Adjacency {
         for p in &scene.polygons {
             offsets.push(offsets.last().unwrap() + p.vertices.len() as u32);
         }
-        // Directed edge (from, to) → the edges that run along it.
-        let mut edges: HashMap<(u32, u32), EdgeUse> =
-            HashMap::with_capacity_and_hasher(class.len(), Default::default());
+        // Every edge as (lower vertex, upper vertex, forward?, polygon, slot), sorted so that
+        // the edges along one vertex pair are adjacent: a run of exactly two running in opposite
+        // directions is a manifold edge.
+        let mut edges: Vec<(u32, u32, bool, u32, u32)> = Vec::with_capacity(class.len());
         for (p, poly) in scene.polygons.iter().enumerate() {
             let base = offsets[p] as usize;
             let n = poly.vertices.len();
             for e in 0..n {
                 let a = class[base + e];
                 let b = class[base + (e + 1) % n];
-                if a == b {
-                    continue;
+                if a != b {
+                    edges.push((a.min(b), a.max(b), a < b, p as u32, (base + e) as u32));
                 }
-                let slot = base + e;
-                edges
-                    .entry((a.min(b), a.max(b)))
-                    .and_modify(|u| u.add(slot, a < b))
-                    .or_insert_with(|| EdgeUse::new(slot, a < b));
             }
         }
+        edges.sort_unstable();
         let mut neighbours = vec![NO_NEIGHBOUR; class.len()];
-        let polygon_of = |slot: usize| offsets.partition_point(|&o| o as usize <= slot) - 1;
-        for u in edges.values() {
-            if let EdgeUse::Pair(s0, s1) = *u {
-                neighbours[s0] = polygon_of(s1) as PolygonId;
-                neighbours[s1] = polygon_of(s0) as PolygonId;
+        for run in edges.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)) {
+            if let [e0, e1] = run
+                && e0.2 != e1.2
+            {
+                neighbours[e0.4 as usize] = e1.3;
+                neighbours[e1.4 as usize] = e0.3;
             }
         }
         Self {
@@ -175,30 +173,6 @@ impl Adjacency {
     /// Bytes held.
     pub fn bytes(&self) -> usize {
         (self.neighbours.len() + self.offsets.len()) * 4
-    }
-}
-
-/// How many polygon edges run along one welded vertex pair.
-#[derive(Clone, Copy, Debug)]
-enum EdgeUse {
-    /// One edge so far: its slot and direction.
-    One(usize, bool),
-    /// Two edges in opposite directions: a manifold edge.
-    Pair(usize, usize),
-    /// Anything else: no neighbour.
-    Many,
-}
-
-impl EdgeUse {
-    fn new(slot: usize, forward: bool) -> Self {
-        EdgeUse::One(slot, forward)
-    }
-
-    fn add(&mut self, slot: usize, forward: bool) {
-        *self = match *self {
-            EdgeUse::One(s, f) if f != forward => EdgeUse::Pair(s, slot),
-            _ => EdgeUse::Many,
-        };
     }
 }
 
@@ -234,6 +208,21 @@ mod tests {
             1
         );
         assert_eq!(adj.welded_vertices, 4);
+    }
+
+    #[test]
+    fn an_edge_shared_by_three_polygons_has_no_neighbour() {
+        let mut s = ScreenScene::new(10, 10, Vec3::ZERO);
+        let (a, b) = (DVec2::new(1.0, 1.0), DVec2::new(9.0, 1.0));
+        s.push_flat(&[a, b, DVec2::new(5.0, 8.0)], 0.5, Vec3::ONE);
+        s.push_flat(&[a, b, DVec2::new(5.0, -6.0)], 0.5, Vec3::ONE);
+        let adj = Adjacency::build(&s);
+        assert_eq!(adj.neighbour(0, 0), Some(1));
+        s.push_flat(&[a, b, DVec2::new(4.0, -3.0)], 0.5, Vec3::ONE);
+        let adj = Adjacency::build(&s);
+        for p in 0..3 {
+            assert!(adj.neighbours(p).iter().all(|&n| n == NO_NEIGHBOUR), "{p}");
+        }
     }
 
     #[test]
