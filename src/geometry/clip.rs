@@ -87,6 +87,22 @@ pub fn is_convex(points: &[DVec2]) -> bool {
     (turning.abs() - std::f64::consts::TAU).abs() < 1e-6
 }
 
+/// True when an edge of one convex polygon has the whole other polygon on its outer side, to
+/// within `tolerance` pixels (the separating-axis test for convex polygons): their overlap is
+/// then at most a sliver of that width. Touching polygons (a shared edge) are separated.
+/// Allocation-free, so it screens pairs before [`intersect`].
+pub fn separated(a: &[DVec2], b: &[DVec2], tolerance: f64) -> bool {
+    let one_way = |p: &[DVec2], q: &[DVec2]| {
+        (0..p.len()).any(|i| {
+            let h = HalfPlane::inside_of_edge(p[i], p[(i + 1) % p.len()]);
+            let tol = tolerance * h.normal.length();
+            // A repeated vertex (which clipping can leave) is no edge and separates nothing.
+            h.normal != DVec2::ZERO && q.iter().all(|&v| h.eval(v) >= -tol)
+        })
+    };
+    one_way(a, b) || one_way(b, a)
+}
+
 /// Clips a convex polygon to a half-plane; the result may be empty.
 pub fn clip_to_half_plane(poly: &[DVec2], h: HalfPlane) -> Vec<DVec2> {
     let mut out = Vec::with_capacity(poly.len() + 1);

@@ -283,6 +283,11 @@ fn mark_intersections(scene: &ScreenScene, pixels: &mut BitVec, radius: f64) -> 
                 a_pts.extend(pi.points());
                 b_pts.clear();
                 b_pts.extend(pj.points());
+                // Screen pairs that cannot overlap (e.g. neighbours across a shared edge)
+                // without clipping.
+                if super::clip::separated(&a_pts, &b_pts, 1e-9) {
+                    continue;
+                }
                 let common = super::clip::intersect(&a_pts, &b_pts);
                 if super::clip::signed_area(&common) <= 1e-12 {
                     continue;

@@ -66,6 +66,10 @@ const AREA_EPSILON_FRACTION: f64 = 1e-12;
 /// Two clipped polygons are separated when one has an edge with every vertex of the other at
 /// most this far (pixels) inside it.
 const SEPARATION_TOLERANCE: f64 = 1e-11;
+
+fn separated(a: &[DVec2], b: &[DVec2]) -> bool {
+    clip::separated(a, b, SEPARATION_TOLERANCE)
+}
 /// Relative tolerance of [`as_rectangle`]: a cell this close to its bounding box is
 /// integrated as the box (an error of at most this fraction of the cell's weight).
 const RECTANGLE_TOLERANCE: f64 = 1e-13;
@@ -979,20 +983,6 @@ fn as_rectangle(cell: &[DVec2]) -> Option<(DVec2, DVec2)> {
         .all(|p| (near(p.x, lo.x) || near(p.x, hi.x)) && (near(p.y, lo.y) || near(p.y, hi.y)));
     let full = clip::signed_area(cell) >= (1.0 - RECTANGLE_TOLERANCE) * size.x * size.y;
     (corners && full).then_some((lo, hi))
-}
-
-/// True when an edge of one convex polygon has the whole other polygon on its outer side
-/// (within [`SEPARATION_TOLERANCE`]): their overlap is then negligible.
-fn separated(a: &[DVec2], b: &[DVec2]) -> bool {
-    let one_way = |p: &[DVec2], q: &[DVec2]| {
-        (0..p.len()).any(|i| {
-            let h = HalfPlane::inside_of_edge(p[i], p[(i + 1) % p.len()]);
-            let tol = SEPARATION_TOLERANCE * h.normal.length();
-            // A repeated vertex (which clipping can leave) is no edge and separates nothing.
-            h.normal != DVec2::ZERO && q.iter().all(|&v| h.eval(v) >= -tol)
-        })
-    };
-    one_way(a, b) || one_way(b, a)
 }
 
 /// Clips `poly` to `lo ≤ axis·p ≤ hi`, skipping a side the polygon does not cross
