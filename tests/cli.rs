@@ -337,3 +337,48 @@ fn scenes_lists_every_builtin() {
         );
     }
 }
+
+#[test]
+fn records_knob_flags_equal_the_spec_options() {
+    let dir = temp_dir("knobs");
+    let flags = dir.join("flags.exr");
+    let spec = dir.join("spec.exr");
+    let out = prefilter(&[
+        "render",
+        "behind-edge",
+        "--size",
+        "32x32",
+        "--k",
+        "2",
+        "--mask-bits",
+        "64",
+        "--depth",
+        "center",
+        "--resolve",
+        "masks",
+        "-o",
+        path_str(&flags),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = prefilter(&[
+        "render",
+        "behind-edge",
+        "--size",
+        "32x32",
+        "--method",
+        "records/k=2/mask=64/depth=center/resolve=masks",
+        "-o",
+        path_str(&spec),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let (a, b) = (
+        prefilter::imaging::read_image(&flags).unwrap(),
+        prefilter::imaging::read_image(&spec).unwrap(),
+    );
+    assert_eq!(a, b);
+    fails_with(
+        &["render", "behind-edge", "--method", "point", "--k", "2"],
+        &["--method records"],
+    );
+    fails_with(&["render", "behind-edge", "--mask-bits", "7x"], &["mask"]);
+}

@@ -21,6 +21,8 @@ pub struct RenderArgs {
     /// Supersampling grid N×N (shorthand for --method supersample/grid:N).
     #[arg(long, value_name = "N")]
     pub samples: Option<u32>,
+    #[command(flatten)]
+    pub records: RecordsKnobs,
     /// Output file: .png (8-bit through --transfer) or .exr (linear f32). Default SCENE.png.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
@@ -34,12 +36,62 @@ pub struct RenderArgs {
     pub gltf: GltfArgs,
 }
 
+/// The records method's knobs as flags (the same as its spec options, e.g. `--k 4` is
+/// `records/k=4`; see README, "Methods").
+#[derive(clap::Args, Debug, Default)]
+pub struct RecordsKnobs {
+    /// records: fragments kept exactly per tagged pixel.
+    #[arg(long, value_name = "K")]
+    pub k: Option<String>,
+    /// records: sub-sample mask bits per fragment.
+    #[arg(long = "mask-bits", value_name = "B")]
+    pub mask_bits: Option<String>,
+    /// records: depth kept per fragment, center or plane.
+    #[arg(long, value_name = "MODE")]
+    pub depth: Option<String>,
+    /// records: coverage evaluator, exact, table:N[:n] or mask:B.
+    #[arg(long, value_name = "EVAL")]
+    pub coverage: Option<String>,
+    /// records: on (records at tagged pixels only) or off (records everywhere).
+    #[arg(long, value_name = "on|off")]
+    pub tagging: Option<String>,
+    /// records: small-polygon area threshold, px².
+    #[arg(long, value_name = "AREA")]
+    pub small: Option<String>,
+    /// records: geometry (exact clipping) or masks (counting sub-sample bits).
+    #[arg(long, value_name = "MODE")]
+    pub resolve: Option<String>,
+}
+
+impl RecordsKnobs {
+    /// The knobs as spec options, `/key=value` each.
+    fn options(&self) -> String {
+        [
+            ("k", &self.k),
+            ("mask", &self.mask_bits),
+            ("depth", &self.depth),
+            ("coverage", &self.coverage),
+            ("tagging", &self.tagging),
+            ("small", &self.small),
+            ("resolve", &self.resolve),
+        ]
+        .iter()
+        .filter_map(|(key, v)| v.as_ref().map(|v| format!("/{key}={v}")))
+        .collect()
+    }
+}
+
 pub fn run(args: RenderArgs) -> Result<(), Box<dyn std::error::Error>> {
     let source = SceneSource::parse(&args.view.scene)?;
+    let knobs = args.records.options();
     let method: Method = match args.samples {
         Some(n) if args.method == "supersample" => format!("supersample/grid:{n}").parse()?,
         Some(_) => return Err("--samples goes with --method supersample".into()),
-        None => args.method.parse()?,
+        None if knobs.is_empty() => args.method.parse()?,
+        None if args.method.split('/').next() == Some("records") => {
+            format!("{}{knobs}", args.method).parse()?
+        }
+        None => return Err("--k, --mask-bits, --depth, --coverage, --tagging, --small and --resolve go with --method records".into()),
     };
     let size = args.view.size();
     // Refuse a requested size before the scene is built at it; a file's own size is checked
