@@ -16,7 +16,9 @@ use std::f64::consts::TAU;
 
 use glam::{DVec2, DVec3, Vec3};
 
-use super::{add_flat_mesh, flat_scene, pixel_to_world, push_pixel_polygon, unit_hash};
+use super::{
+    add_flat_mesh, flat_scene, pixel_to_world, push_grid_triangles, push_pixel_polygon, unit_hash,
+};
 use crate::scene::{Material, Mesh, Scene};
 
 /// Triangles of the height field at [`FIELD_SIZE`]; other sizes scale it by pixel count.
@@ -124,20 +126,8 @@ pub fn mesh_field(width: u32, height_px: u32, t: f64) -> Scene {
             }
         }
         mesh.normals = Some(normals);
-        let index = |i: u32, j: u32| j * (nx + 1) + i;
-        for j in 0..ny {
-            for i in 0..nx {
-                let (a, b, c, d) = (
-                    index(i, j),
-                    index(i + 1, j),
-                    index(i + 1, j + 1),
-                    index(i, j + 1),
-                );
-                // Counter-clockwise seen from the camera (see the tessellated plane).
-                mesh.push_polygon(&[a, c, b]);
-                mesh.push_polygon(&[a, d, c]);
-            }
-        }
+        // Counter-clockwise seen from the camera (see the tessellated plane).
+        push_grid_triangles(&mut mesh, 0, nx, ny);
     }
     scene.meshes.push(mesh);
 

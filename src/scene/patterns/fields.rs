@@ -10,8 +10,8 @@ use std::f64::consts::TAU;
 use glam::{DVec2, Vec3};
 
 use super::{
-    add_flat_mesh, flat_scene, linear_spacing, pixel_to_world, push_pixel_polygon, rotate_about,
-    unit_hash,
+    add_flat_mesh, flat_scene, linear_spacing, pixel_to_world, push_grid_triangles,
+    push_pixel_polygon, rotate_about, unit_hash,
 };
 use crate::geometry::clip::rect;
 use crate::scene::Scene;
@@ -115,20 +115,7 @@ pub fn tessellated_plane(width: u32, height: u32, _t: f64) -> Scene {
             ));
         }
     }
-    let index = |i: u32, j: u32| j * (n + 1) + i;
-    for j in 0..n {
-        for i in 0..n {
-            // Down then right on the y-down screen: counter-clockwise, facing the camera.
-            let (a, b, c, d) = (
-                index(i, j),
-                index(i + 1, j),
-                index(i + 1, j + 1),
-                index(i, j + 1),
-            );
-            m.push_polygon(&[a, c, b]);
-            m.push_polygon(&[a, d, c]);
-        }
-    }
+    push_grid_triangles(m, 0, n, n);
     scene
 }
 

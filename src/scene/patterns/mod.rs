@@ -260,6 +260,25 @@ pub fn linear_spacing(length: f64, s0: f64, s1: f64) -> Vec<f64> {
 
 pub(crate) use crate::rng::unit_hash;
 
+/// Splits a grid of `(nx + 1) × (ny + 1)` vertices (row-major from index `first`, rows down the
+/// screen) into two triangles per cell sharing vertex indices, wound counter-clockwise as seen
+/// from the camera.
+pub(crate) fn push_grid_triangles(mesh: &mut Mesh, first: u32, nx: u32, ny: u32) {
+    let index = |i: u32, j: u32| first + j * (nx + 1) + i;
+    for j in 0..ny {
+        for i in 0..nx {
+            let (a, b, c, d) = (
+                index(i, j),
+                index(i + 1, j),
+                index(i + 1, j + 1),
+                index(i, j + 1),
+            );
+            mesh.push_polygon(&[a, c, b]);
+            mesh.push_polygon(&[a, d, c]);
+        }
+    }
+}
+
 /// `p` rotated by `angle` (radians) about `centre`; counter-clockwise in y-up coordinates,
 /// clockwise on the y-down screen.
 pub(crate) fn rotate_about(p: DVec2, centre: DVec2, angle: f64) -> DVec2 {
