@@ -6,7 +6,7 @@ mod support;
 
 use glam::{DVec2, Vec3};
 use prefilter::coverage::tiler::FilterTiler;
-use prefilter::coverage::{Coverage, CoverageMode};
+use prefilter::coverage::{Coverage, CoverageMode, MaskCoverage};
 use prefilter::filter::Filter;
 use prefilter::geometry::ScreenScene;
 use prefilter::imaging::LinearImage;
@@ -269,5 +269,78 @@ proptest! {
         let base = render(spec, &s, Filter::Tent2);
         let other = render(spec, &permuted(&s, &full), Filter::Tent2);
         prop_assert!(base == other, "{} {}: images differ", name, spec);
+    }
+}
+
+/// A convex polygon, screen-clockwise: `n` vertices at sorted angles on an ellipse.
+fn convex_polygon(center: (f64, f64), radii: (f64, f64), angles: &[f64]) -> Vec<DVec2> {
+    let mut a = angles.to_vec();
+    a.sort_by(f64::total_cmp);
+    a.dedup_by(|x, y| (*x - *y).abs() < 1e-3);
+    a.iter()
+        .map(|t| DVec2::new(center.0 + radii.0 * t.cos(), center.1 + radii.1 * t.sin()))
+        .collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// The store keeps no masks: the resolve recomputes a fragment's mask from its whole
+    /// polygon. It must be the mask the filtering tiler's row edges give at every pixel of
+    /// every row, bit for bit.
+    #[test]
+    fn lazy_masks_equal_the_tilers_row_masks(
+        center in (2.0f64..22.0, 2.0f64..22.0),
+        radii in (0.05f64..9.0, 0.05f64..9.0),
+        angles in proptest::collection::vec(0.0f64..std::f64::consts::TAU, 3..7),
+        filter in 0usize..3,
+        bits in 0usize..2,
+    ) {
+        let filter = [Filter::Box, Filter::Tent2, Filter::Mitchell][filter];
+        let masks = MaskCoverage::new(filter, [64, 256][bits]).unwrap();
+        let poly = convex_polygon(center, radii, &angles);
+        prop_assume!(poly.len() >= 3 && prefilter::geometry::clip::signed_area(&poly) > 1e-9);
+        let mut tiler = FilterTiler::new();
+        let (mut row_mask, mut whole) = (vec![0u64; masks.words()], vec![0u64; masks.words()]);
+        let mut checked = 0;
+        tiler.rows(filter.radius(), &poly, 24, 24, |row| {
+            for i in row.span.clone() {
+                let c = DVec2::new(i as f64 + 0.5, row.y as f64 + 0.5);
+                masks.mask_edges_into(row.edges(), c, &mut row_mask);
+                masks.mask_into(&poly, c, &mut whole);
+                assert_eq!(row_mask, whole, "pixel ({i}, {}) of {poly:?}", row.y);
+                checked += 1;
+            }
+        });
+        prop_assert!(checked > 0);
+    }
+
+    /// A band's rows from `rows_within` are the whole walk's rows, bit for bit.
+    #[test]
+    fn band_rows_equal_the_whole_walks_rows(
+        center in (2.0f64..30.0, 2.0f64..30.0),
+        radii in (0.05f64..14.0, 0.05f64..14.0),
+        angles in proptest::collection::vec(0.0f64..std::f64::consts::TAU, 3..8),
+        band in (0u32..32, 1u32..12),
+        filter in 0usize..3,
+    ) {
+        let r = [Filter::Box, Filter::Tent2, Filter::Mitchell][filter].radius();
+        let poly = convex_polygon(center, radii, &angles);
+        prop_assume!(poly.len() >= 3 && prefilter::geometry::clip::signed_area(&poly) > 1e-9);
+        let rows = band.0..(band.0 + band.1).min(32);
+        let describe = |row: prefilter::coverage::tiler::Row<'_>| {
+            let edges: Vec<_> = row.edges().map(|e| (e.top, e.bottom)).collect();
+            (row.y, row.span.clone(), row.interior.clone(), format!("{edges:?}"))
+        };
+        let mut tiler = FilterTiler::new();
+        let mut whole = Vec::new();
+        tiler.rows(r, &poly, 32, 32, |row| {
+            if rows.contains(&row.y) {
+                whole.push(describe(row));
+            }
+        });
+        let mut banded = Vec::new();
+        tiler.rows_within(r, &poly, 32, rows.clone(), |row| banded.push(describe(row)));
+        prop_assert_eq!(banded, whole);
     }
 }

@@ -11,7 +11,7 @@ use prefilter::raster::edges::{self, SampleLattice, ShaderInterpolator};
 use prefilter::raster::point::{BAND_ROWS, DepthKey, PointSampler};
 use prefilter::raster::scanline::ScanlineOptions;
 use prefilter::raster::supersample::{DownFilter, SamplePattern, SupersampleOptions};
-use prefilter::raster::{Rendered, Renderer};
+use prefilter::raster::{Method, Rendered, Renderer};
 use prefilter::scene::patterns;
 
 fn screen(name: &str, w: u32, h: u32) -> ScreenScene {
@@ -56,9 +56,21 @@ fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
 /// every band height in `bands` (the first being the reference); returns how many pixels
 /// differ from the background (so the caller can check the scene drew something).
 fn check(what: &str, render: impl Fn(u32) -> Rendered + Sync) -> usize {
+    check_counting(
+        what,
+        |r| vec![r.stats.samples, r.stats.segments, r.stats.bytes],
+        render,
+    )
+}
+
+/// [`check`] comparing the counters `counters` picks.
+fn check_counting(
+    what: &str,
+    counters: impl Fn(&Rendered) -> Vec<u64>,
+    render: impl Fn(u32) -> Rendered + Sync,
+) -> usize {
     let reference = in_pool(1, || render(u32::MAX));
     let want = bits(&reference.image);
-    let counters = |r: &Rendered| (r.stats.samples, r.stats.segments, r.stats.bytes);
     for threads in [1, 2, 4] {
         for band in [BAND_ROWS, 5] {
             let got = in_pool(threads, || render(band));
@@ -149,6 +161,41 @@ fn scanline_is_bit_identical_for_any_threads_and_bands() {
         for f in [Filter::Box, Filter::Mitchell] {
             let what = format!("scanline {name} {f}");
             assert!(check(&what, |b| o.render_banded(&s, f, b)) > 0, "{what}");
+        }
+    }
+}
+
+#[test]
+fn records_are_bit_identical_for_any_threads_and_bands() {
+    // The records' bytes include the bands' polygon lists, so they are not compared; every
+    // counter of the work done is.
+    let counters = |r: &Rendered| {
+        let s = &r.stats;
+        vec![
+            s.samples,
+            s.fragments,
+            s.tagged_pixels,
+            s.culls,
+            s.tail_folds,
+            s.overflows,
+            s.resolve_fallbacks,
+        ]
+    };
+    let specs = [
+        ("records", Filter::Tent2),
+        ("records/resolve=masks", Filter::Box),
+        ("records/k=2/depth=center", Filter::Mitchell),
+    ];
+    for (name, s) in scenes() {
+        for (spec, f) in specs {
+            let Ok(Method::Records(o)) = spec.parse::<Method>() else {
+                panic!("{spec} is not a records spec")
+            };
+            let what = format!("{spec} {f} {name}");
+            assert!(
+                check_counting(&what, counters, |b| o.render_banded(&s, f, b)) > 0,
+                "{what}"
+            );
         }
     }
 }

@@ -217,6 +217,17 @@ impl MaskCoverage {
         }
     }
 
+    /// The mask with every sub-sample set (a polygon containing the whole footprint).
+    pub fn full_mask(&self) -> Vec<u64> {
+        let mut words = vec![0u64; self.words()];
+        self.mask_into(
+            &crate::geometry::clip::rect(-1e9, -1e9, 1e9, 1e9),
+            DVec2::ZERO,
+            &mut words,
+        );
+        words
+    }
+
     /// Writes the mask of `poly` at pixel centre `center` into `words`.
     pub fn mask_into(&self, poly: &[DVec2], center: DVec2, words: &mut [u64]) {
         self.mask_edges_into(EdgeBlock::of_polygon(poly), center, words);

@@ -104,6 +104,21 @@ impl FilterTiler {
         poly: &[DVec2],
         width: u32,
         height: u32,
+        visit: impl FnMut(Row<'_>),
+    ) {
+        self.rows_within(radius, poly, width, 0..height, visit);
+    }
+
+    /// [`Self::rows`] for the pixel rows in `rows` only (a band of the image): the same
+    /// [`Row`]s, bit for bit, as the whole walk yields for those rows — the queues are windows
+    /// into the sorted chains that only move forward, so starting below the top moves them to
+    /// where the whole walk has them.
+    pub fn rows_within(
+        &mut self,
+        radius: f64,
+        poly: &[DVec2],
+        width: u32,
+        rows: std::ops::Range<u32>,
         mut visit: impl FnMut(Row<'_>),
     ) {
         if poly.len() < 3 || !poly.iter().all(|p| p.is_finite()) {
@@ -137,8 +152,8 @@ impl FilterTiler {
             .chain(right)
             .map(|e| e.bottom.y)
             .fold(f64::NEG_INFINITY, f64::max);
-        let j_lo = to_index((ymin - 0.5 - r).floor() + 1.0, height);
-        let j_hi = to_index((ymax - 0.5 + r).ceil(), height);
+        let j_lo = to_index((ymin - 0.5 - r).floor() + 1.0, rows.end).max(rows.start);
+        let j_hi = to_index((ymax - 0.5 + r).ceil(), rows.end);
 
         // Queues: windows [start, end) into the sorted chains.
         let (mut ls, mut le, mut rs, mut re) = (0usize, 0usize, 0usize, 0usize);

@@ -26,14 +26,17 @@ pub mod resolve;
 pub mod store;
 
 use std::fmt;
+use std::ops::Range;
 
 use glam::DVec2;
+use rayon::prelude::*;
 
 use self::fragment::{Fragment, ordered_bits};
 use self::geometry::{FragmentGeometry, GeometryScratch, edge_planes};
 use self::resolve::{SampleWeights, Scratch};
-use self::store::{PixelRank, RecordStore};
+use self::store::{PixelRank, RecordId, RecordStore};
 use super::edges::{SampleLattice, walk};
+use super::point::{BAND_ROWS, band_range, bin_by_band};
 use super::{RenderStats, Rendered, Renderer};
 use crate::coverage::tiler::FilterTiler;
 use crate::coverage::{Coverage, CoverageMode, MaskCoverage};
@@ -207,6 +210,13 @@ impl PolygonSetup {
         }
     }
 
+    /// Bytes held.
+    fn bytes(&self) -> usize {
+        std::mem::size_of::<Self>()
+            + std::mem::size_of_val(self.points.as_slice())
+            + std::mem::size_of_val(self.planes.as_slice())
+    }
+
     /// The depth plane the geometric resolve uses: the polygon's, or the constant centre
     /// depth in [`DepthMode::Center`].
     fn depth_plane(&self, poly: &ScreenPolygon, c: DVec2) -> Plane {
@@ -264,6 +274,16 @@ impl Renderer for RecordsOptions {
     }
 
     fn render(&self, scene: &ScreenScene, filter: Filter) -> Rendered {
+        self.render_banded(scene, filter, BAND_ROWS)
+    }
+}
+
+impl RecordsOptions {
+    /// [`Renderer::render`] with bands of `band_rows` pixel rows (at least 1): every phase
+    /// after tagging runs band by band in parallel. The image and the counters do not depend
+    /// on `band_rows` or on the thread count; `bytes` does, by the bands' polygon lists.
+    pub fn render_banded(&self, scene: &ScreenScene, filter: Filter, band_rows: u32) -> Rendered {
+        let band_rows = band_rows.max(1);
         let mut stats = RenderStats::named(self.label());
         let coverage = Coverage::new(filter, self.coverage).expect("validated coverage mode");
         let masks = MaskCoverage::new(filter, self.mask_bits).expect("validated mask bits");
@@ -285,92 +305,358 @@ impl Renderer for RecordsOptions {
         });
         let rank = PixelRank::new(&tags.pixels);
         stats.tagged_pixels = rank.count() as u64;
-        let setups: Vec<PolygonSetup> = scene
-            .polygons
-            .iter()
-            .map(|p| PolygonSetup::new(p, self.depth, r, geometric))
-            .collect();
-        let mut store = RecordStore::new(rank.count(), masks.words());
-        if geometric {
-            store = store.with_geometry();
-        }
-        let mut tiler = FilterTiler::new();
+        let full_mask = masks.full_mask();
 
-        // Cull: polygons covering whole footprints of tagged pixels.
-        stats.time("cull", || {
-            for (poly, setup) in scene.polygons.iter().zip(&setups) {
-                tiler.rows(r, &setup.points, w, h, |row| {
-                    for i in row.interior.clone() {
-                        if let Some(rec) = rank.record(row.y as usize * w as usize + i as usize) {
-                            let c = pixel_centre(i, row.y);
-                            store.offer_cull(rec, setup.depth_range(poly, c).1);
-                        }
+        // Cull: which polygons' footprints meet tagged pixels of each band, then the least
+        // far depth of a polygon covering the whole footprint of each tagged pixel.
+        let (mut bands, setups, setup_of) = stats.time("cull", || {
+            let mut bands: Vec<Band> = bin_by_band(scene, band_rows, r + 1.0)
+                .into_par_iter()
+                .enumerate()
+                .map(|(b, polygons)| {
+                    let rows = band_range(b, band_rows, h);
+                    Band::new(scene, &rank, rows, polygons, r, masks.words())
+                })
+                .collect();
+            let mut setup_of = vec![NO_SETUP; scene.polygons.len()];
+            let mut needed = Vec::new();
+            for band in &bands {
+                for &k in &band.footprint {
+                    if setup_of[k as usize] == NO_SETUP {
+                        setup_of[k as usize] = 0;
+                        needed.push(k);
                     }
-                });
+                }
             }
+            needed.sort_unstable();
+            for (n, &k) in needed.iter().enumerate() {
+                setup_of[k as usize] = n as u32;
+            }
+            let setups: Vec<PolygonSetup> = needed
+                .par_iter()
+                .map(|&k| PolygonSetup::new(&scene.polygons[k as usize], self.depth, r, geometric))
+                .collect();
+            let shared = Shared::new(scene, &rank, &setups, &setup_of, &masks, &full_mask, r);
+            bands.par_iter_mut().for_each(|band| band.cull(&shared));
+            (bands, setups, setup_of)
         });
+        let shared = Shared::new(scene, &rank, &setups, &setup_of, &masks, &full_mask, r);
 
-        // Count: visible candidates per record.
+        // Count: visible candidates per record, then exactly that many slots (at most K).
         stats.time("count", || {
-            let mut counts = vec![0u32; rank.count()];
-            for (poly, setup) in scene.polygons.iter().zip(&setups) {
-                tiler.rows(r, &setup.points, w, h, |row| {
-                    for i in row.span.clone() {
-                        if let Some(rec) = rank.record(row.y as usize * w as usize + i as usize)
-                            && !store
-                                .is_hidden(rec, setup.depth_range(poly, pixel_centre(i, row.y)).0)
-                        {
-                            counts[rec as usize] += 1;
-                        }
-                    }
-                });
-            }
-            store.allocate(&counts, self.k);
+            bands
+                .par_iter_mut()
+                .for_each(|band| band.count(&shared, self.k));
         });
 
         // Draw: z-buffer samples at untagged pixels, fragments at tagged ones.
+        let ties: Vec<u32> = scene
+            .polygons
+            .par_iter()
+            .map(|p| tie_key(p) as u32)
+            .collect();
         let mut depth = vec![u64::MAX; pixels];
-        let mut color = vec![scene.background; pixels];
-        let lattice = SampleLattice::pixel_centres(w, h);
-        let mut mask = vec![0u64; masks.words()];
-        let full_mask: Vec<u64> = {
-            let mut m = vec![0u64; masks.words()];
-            masks.mask_into(
-                &crate::geometry::clip::rect(-1e9, -1e9, 1e9, 1e9),
-                DVec2::ZERO,
-                &mut m,
-            );
-            m
-        };
-        let mut fragments = 0u64;
-        let mut culls = 0u64;
-        let mut fallbacks = 0u64;
+        let mut image = LinearImage::filled(w, h, scene.background);
+        let chunk = (band_rows as usize * w as usize).max(1);
         stats.time("draw", || {
-            for (poly, setup) in scene.polygons.iter().zip(&setups) {
-                let tie32 = setup.tie as u32 as u64;
-                walk(poly, &lattice, |span| {
-                    let row = span.row as usize * w as usize;
-                    for i in span.start..span.end {
-                        let k = row + i as usize;
-                        if rank.is_tagged(k) {
-                            continue;
-                        }
-                        let x = lattice.x(i);
-                        let key =
-                            u64::from(ordered_bits(poly.depth.at(x, span.y) as f32)) << 32 | tie32;
-                        if key < depth[k] {
-                            depth[k] = key;
-                            color[k] = poly.color.at(x, span.y);
+            bands
+                .par_iter_mut()
+                .zip(image.pixels.par_chunks_mut(chunk))
+                .zip(depth.par_chunks_mut(chunk))
+                .for_each(|((band, color), depth)| {
+                    band.draw_samples(scene, &rank, &ties, color, depth);
+                    band.draw_fragments(&shared, &coverage);
+                });
+        });
+
+        // Resolve.
+        stats.time("resolve", || {
+            let resolve = Resolve {
+                options: self,
+                filter,
+                background: scene.background,
+            };
+            bands
+                .par_iter_mut()
+                .zip(image.pixels.par_chunks_mut(chunk))
+                .for_each(|(band, color)| band.resolve(&shared, &resolve, color));
+        });
+
+        for band in &bands {
+            stats.fragments += band.fragments;
+            stats.culls += band.culls;
+            stats.resolve_fallbacks += band.fallbacks;
+            stats.tail_folds += band.store.tail_folds;
+            stats.overflows += band.store.overflows();
+        }
+        stats.samples = (pixels as u64).saturating_sub(stats.tagged_pixels);
+        stats.set_bytes(
+            std::mem::size_of_val(depth.as_slice())
+                + image.bytes()
+                + tags.bytes()
+                + rank.bytes()
+                + bands.iter().map(Band::bytes).sum::<usize>()
+                + setups.iter().map(PolygonSetup::bytes).sum::<usize>()
+                + std::mem::size_of_val(setup_of.as_slice())
+                + std::mem::size_of_val(ties.as_slice())
+                + adjacency_bytes,
+            pixels,
+        );
+        Rendered { image, stats }
+    }
+}
+
+/// `setup_of` of a polygon without a setup (its footprint meets no tagged pixel).
+const NO_SETUP: u32 = u32::MAX;
+
+/// What every band reads: the scene, the tags and the setups of the polygons that reach
+/// tagged pixels.
+struct Shared<'a> {
+    scene: &'a ScreenScene,
+    rank: &'a PixelRank,
+    setups: &'a [PolygonSetup],
+    setup_of: &'a [u32],
+    masks: &'a MaskCoverage,
+    full_mask: &'a [u64],
+    r: f64,
+}
+
+impl<'a> Shared<'a> {
+    fn new(
+        scene: &'a ScreenScene,
+        rank: &'a PixelRank,
+        setups: &'a [PolygonSetup],
+        setup_of: &'a [u32],
+        masks: &'a MaskCoverage,
+        full_mask: &'a [u64],
+        r: f64,
+    ) -> Self {
+        Self {
+            scene,
+            rank,
+            setups,
+            setup_of,
+            masks,
+            full_mask,
+            r,
+        }
+    }
+
+    #[inline]
+    fn setup(&self, polygon: u32) -> &PolygonSetup {
+        &self.setups[self.setup_of[polygon as usize] as usize]
+    }
+
+    /// The sub-sample mask of `frag` at the pixel centred on `c` — what the filtering tiler's
+    /// row edges give there, recomputed from the whole polygon (the edges outside the row's
+    /// band set no limit on its sub-sample rows).
+    fn mask_of(&self, frag: &Fragment, c: DVec2, out: &mut [u64]) {
+        if frag.full {
+            out.copy_from_slice(self.full_mask);
+        } else {
+            self.masks
+                .mask_into(&self.setup(frag.polygon).points, c, out);
+        }
+    }
+
+    /// The geometric region of `frag` at the pixel centred on `c`.
+    fn geometry_of(&self, frag: &Fragment, c: DVec2) -> FragmentGeometry {
+        let poly = &self.scene.polygons[frag.polygon as usize];
+        let setup = self.setup(frag.polygon);
+        let depth = setup.depth_plane(poly, c);
+        if frag.full {
+            FragmentGeometry::full(depth)
+        } else {
+            FragmentGeometry::new(&setup.points, &setup.planes, depth, c, self.r)
+        }
+    }
+
+    /// The masks of `frags` at `c` into `out`, one block of mask words each.
+    fn masks_of(&self, frags: &[Fragment], c: DVec2, out: &mut Vec<u64>) {
+        let words = self.masks.words();
+        out.clear();
+        out.resize(frags.len() * words, 0);
+        for (f, m) in frags.iter().zip(out.chunks_exact_mut(words)) {
+            self.mask_of(f, c, m);
+        }
+    }
+}
+
+/// The per-render constants of the resolve.
+struct Resolve<'a> {
+    options: &'a RecordsOptions,
+    filter: Filter,
+    background: crate::scene::Rgb,
+}
+
+/// One band of pixel rows ([`BAND_ROWS`] by default): its polygons, its records and its counters. Bands
+/// share nothing they write, and a pixel's result depends only on the polygons that reach
+/// it (taken in scene order), so the image does not depend on the band split or the thread
+/// count.
+struct Band {
+    rows: Range<u32>,
+    /// Record id of the band's first tagged pixel.
+    first: RecordId,
+    /// Pixel indices of the band.
+    pixels: Range<usize>,
+    /// Polygons whose rows may meet the band, ascending.
+    polygons: Vec<u32>,
+    /// Of those, the ones whose footprint bounds meet a tagged pixel of the band.
+    footprint: Vec<u32>,
+    store: RecordStore,
+    tiler: FilterTiler,
+    fragments: u64,
+    culls: u64,
+    fallbacks: u64,
+}
+
+impl Band {
+    fn new(
+        scene: &ScreenScene,
+        rank: &PixelRank,
+        rows: Range<u32>,
+        polygons: Vec<u32>,
+        r: f64,
+        mask_words: usize,
+    ) -> Self {
+        let w = scene.width as usize;
+        let pixels = rows.start as usize * w..rows.end as usize * w;
+        let first = rank.before(pixels.start);
+        let records = (rank.before(pixels.end) - first) as usize;
+        let footprint = if records == 0 {
+            Vec::new()
+        } else {
+            polygons
+                .iter()
+                .copied()
+                .filter(|&k| {
+                    let (lo, hi) = scene.polygons[k as usize].bounds();
+                    let columns = dilated_pixels(lo.x, hi.x, r, scene.width);
+                    let ys = dilated_pixels(lo.y, hi.y, r, scene.height);
+                    let ys = ys.start.max(rows.start)..ys.end.min(rows.end);
+                    rank.any_in(ys, columns, scene.width)
+                })
+                .collect()
+        };
+        Self {
+            rows,
+            first,
+            pixels,
+            polygons,
+            footprint,
+            store: RecordStore::new(records, mask_words),
+            tiler: FilterTiler::new(),
+            fragments: 0,
+            culls: 0,
+            fallbacks: 0,
+        }
+    }
+
+    /// Cull pass: polygons covering whole footprints of the band's tagged pixels.
+    fn cull(&mut self, shared: &Shared<'_>) {
+        let w = shared.scene.width;
+        for &k in &self.footprint {
+            let poly = &shared.scene.polygons[k as usize];
+            let setup = shared.setup(k);
+            let (store, first) = (&mut self.store, self.first);
+            self.tiler
+                .rows_within(shared.r, &setup.points, w, self.rows.clone(), |row| {
+                    for i in row.interior.clone() {
+                        let index = row.y as usize * w as usize + i as usize;
+                        if let Some(rec) = shared.rank.record(index) {
+                            store.offer_cull(
+                                rec - first,
+                                setup.depth_range(poly, pixel_centre(i, row.y)).1,
+                            );
                         }
                     }
                 });
-                tiler.rows(r, &setup.points, w, h, |row| {
+        }
+    }
+
+    /// Count pass: visible candidates per record, then the slots.
+    fn count(&mut self, shared: &Shared<'_>, k: usize) {
+        let mut counts = vec![0u32; self.store.records()];
+        let w = shared.scene.width;
+        for &p in &self.footprint {
+            let poly = &shared.scene.polygons[p as usize];
+            let setup = shared.setup(p);
+            let (store, first) = (&self.store, self.first);
+            self.tiler
+                .rows_within(shared.r, &setup.points, w, self.rows.clone(), |row| {
                     for i in row.span.clone() {
-                        let k = row.y as usize * w as usize + i as usize;
-                        let Some(rec) = rank.record(k) else { continue };
+                        let index = row.y as usize * w as usize + i as usize;
+                        if let Some(rec) = shared.rank.record(index)
+                            && !store.is_hidden(
+                                rec - first,
+                                setup.depth_range(poly, pixel_centre(i, row.y)).0,
+                            )
+                        {
+                            counts[(rec - first) as usize] += 1;
+                        }
+                    }
+                });
+        }
+        self.store.allocate(&counts, k);
+    }
+
+    /// Crow's conventional tiler into the z-buffer at the band's untagged pixels. `color` and
+    /// `depth` are the band's rows.
+    fn draw_samples(
+        &self,
+        scene: &ScreenScene,
+        rank: &PixelRank,
+        ties: &[u32],
+        color: &mut [crate::scene::Rgb],
+        depth: &mut [u64],
+    ) {
+        let w = scene.width as usize;
+        let lattice = SampleLattice::pixel_centres(scene.width, scene.height);
+        for &p in &self.polygons {
+            let poly = &scene.polygons[p as usize];
+            let tie = u64::from(ties[p as usize]);
+            walk(poly, &lattice, |span| {
+                if !self.rows.contains(&span.row) {
+                    return;
+                }
+                let row = span.row as usize * w;
+                for i in span.start..span.end {
+                    let k = row + i as usize;
+                    if rank.is_tagged(k) {
+                        continue;
+                    }
+                    let x = lattice.x(i);
+                    let key = u64::from(ordered_bits(poly.depth.at(x, span.y) as f32)) << 32 | tie;
+                    let local = k - self.pixels.start;
+                    if key < depth[local] {
+                        depth[local] = key;
+                        color[local] = poly.color.at(x, span.y);
+                    }
+                }
+            });
+        }
+    }
+
+    /// The filtering tiler (Fig. 12) at the band's tagged pixels: one fragment per visible
+    /// polygon and pixel.
+    fn draw_fragments(&mut self, shared: &Shared<'_>, coverage: &Coverage) {
+        let w = shared.scene.width;
+        for &p in &self.footprint {
+            let poly = &shared.scene.polygons[p as usize];
+            let setup = shared.setup(p);
+            let (store, first) = (&mut self.store, self.first);
+            let (fragments, culls) = (&mut self.fragments, &mut self.culls);
+            self.tiler
+                .rows_within(shared.r, &setup.points, w, self.rows.clone(), |row| {
+                    for i in row.span.clone() {
+                        let index = row.y as usize * w as usize + i as usize;
+                        let Some(rec) = shared.rank.record(index) else {
+                            continue;
+                        };
+                        let rec = rec - first;
                         let c = pixel_centre(i, row.y);
                         if store.is_hidden(rec, setup.depth_range(poly, c).0) {
-                            culls += 1;
+                            *culls += 1;
                             continue;
                         }
                         let interior = row.interior.contains(&i);
@@ -382,20 +668,7 @@ impl Renderer for RecordsOptions {
                         if f == 0.0 {
                             continue;
                         }
-                        if interior {
-                            mask.copy_from_slice(&full_mask);
-                        } else {
-                            masks.mask_edges_into(row.edges(), c, &mut mask);
-                        }
-                        fragments += 1;
-                        let geometry = geometric.then(|| {
-                            let depth = setup.depth_plane(poly, c);
-                            if interior {
-                                FragmentGeometry::full(depth)
-                            } else {
-                                FragmentGeometry::new(&setup.points, &setup.planes, depth, c, r)
-                            }
-                        });
+                        *fragments += 1;
                         store.insert(
                             rec,
                             Fragment {
@@ -409,78 +682,90 @@ impl Renderer for RecordsOptions {
                                 surface: poly.surface,
                                 polygon: poly.id,
                             },
-                            &mask,
-                            geometry.as_ref(),
+                            |frag, mask| shared.mask_of(frag, c, mask),
                         );
                     }
                 });
-            }
-        });
-
-        // Resolve.
-        let image = stats.time("resolve", || {
-            let mut image = LinearImage {
-                width: w,
-                height: h,
-                pixels: color,
-            };
-            let mut scratch = Scratch::default();
-            let mut geometry_scratch = GeometryScratch::default();
-            let per_sample = self.depth == DepthMode::Plane;
-            for (rec, k) in rank.pixels().enumerate() {
-                let (frags, frag_masks) = store.fragments(rec as u32);
-                let tail = store.tail(rec as u32);
-                if geometric {
-                    let c = pixel_centre((k % w as usize) as u32, (k / w as usize) as u32);
-                    match geometry::resolve(
-                        frags,
-                        store.geometry(rec as u32),
-                        frag_masks,
-                        tail,
-                        &masks,
-                        filter,
-                        c,
-                        self.budget as usize,
-                        scene.background,
-                        &mut geometry_scratch,
-                    ) {
-                        Ok(colour) => {
-                            image.pixels[k] = colour;
-                            continue;
-                        }
-                        Err(_) => fallbacks += 1,
-                    }
-                }
-                image.pixels[k] = resolve::resolve(
-                    frags,
-                    frag_masks,
-                    tail,
-                    &masks,
-                    per_sample,
-                    scene.background,
-                    &mut scratch,
-                );
-            }
-            image
-        });
-
-        stats.fragments = fragments;
-        stats.tail_folds = store.tail_folds;
-        stats.culls = culls;
-        stats.overflows = store.overflows();
-        stats.resolve_fallbacks = fallbacks;
-        stats.samples = (pixels as u64).saturating_sub(stats.tagged_pixels);
-        stats.set_bytes(
-            std::mem::size_of_val(depth.as_slice())
-                + image.bytes()
-                + tags.bytes()
-                + rank.bytes()
-                + store.bytes()
-                + adjacency_bytes,
-            pixels,
-        );
-        Rendered { image, stats }
+        }
     }
+
+    /// Resolves the band's records into `color`, the band's rows of the image.
+    fn resolve(
+        &mut self,
+        shared: &Shared<'_>,
+        resolve: &Resolve<'_>,
+        color: &mut [crate::scene::Rgb],
+    ) {
+        let options = resolve.options;
+        let w = shared.scene.width as usize;
+        let mut scratch = Scratch::default();
+        let mut geometry_scratch = GeometryScratch::default();
+        let mut regions = Vec::new();
+        let mut frag_masks = Vec::new();
+        let per_sample = options.depth == DepthMode::Plane;
+        for (rec, k) in shared.rank.pixels_in(self.pixels.clone()).enumerate() {
+            let rec = rec as RecordId;
+            let frags = self.store.fragments(rec);
+            let tail = self.store.tail(rec);
+            let c = pixel_centre((k % w) as u32, (k / w) as u32);
+            let local = k - self.pixels.start;
+            let mut have_masks = false;
+            if options.resolve == ResolveMode::Geometry {
+                regions.clear();
+                regions.extend(frags.iter().map(|f| shared.geometry_of(f, c)));
+                if tail.is_some() {
+                    shared.masks_of(frags, c, &mut frag_masks);
+                    have_masks = true;
+                } else {
+                    frag_masks.clear();
+                }
+                match geometry::resolve(
+                    frags,
+                    &regions,
+                    &frag_masks,
+                    tail,
+                    shared.masks,
+                    resolve.filter,
+                    c,
+                    options.budget as usize,
+                    resolve.background,
+                    &mut geometry_scratch,
+                ) {
+                    Ok(colour) => {
+                        color[local] = colour;
+                        continue;
+                    }
+                    Err(_) => self.fallbacks += 1,
+                }
+            }
+            if !have_masks {
+                shared.masks_of(frags, c, &mut frag_masks);
+            }
+            color[local] = resolve::resolve(
+                frags,
+                &frag_masks,
+                tail,
+                shared.masks,
+                per_sample,
+                resolve.background,
+                &mut scratch,
+            );
+        }
+    }
+
+    /// Bytes held: the store and the polygon lists.
+    fn bytes(&self) -> usize {
+        self.store.bytes()
+            + std::mem::size_of_val(self.polygons.as_slice())
+            + std::mem::size_of_val(self.footprint.as_slice())
+    }
+}
+
+/// The pixels `[lo − r, hi + r]` may reach along one axis of an `n`-pixel image (a superset
+/// of the pixels whose footprint meets the extent `[lo, hi]`).
+fn dilated_pixels(lo: f64, hi: f64, r: f64, n: u32) -> Range<u32> {
+    let clamp = |v: f64| v.clamp(0.0, f64::from(n)) as u32;
+    clamp((lo - r - 0.5).floor())..clamp((hi + r - 0.5).ceil() + 1.0)
 }
 
 #[inline]

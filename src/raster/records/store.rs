@@ -13,16 +13,18 @@
 //! fragments alone — and the tail's sums are integers (fixed point), so the final state is
 //! the same for every order of the input polygons.
 //!
-//! With the geometric resolve ([`RecordStore::with_geometry`]) every slot also holds a
-//! [`FragmentGeometry`] (its crossing half-planes and depth plane, a fixed block of
-//! [`MAX_PLANES`](super::geometry::MAX_PLANES) half-planes per slot), moved with its fragment;
-//! folded fragments leave theirs behind (the tail keeps masks only).
+//! **Fragments keep no masks and no geometry.** A fragment names its polygon, and every
+//! polygon of the scene stays in memory until the resolve, so its sub-sample mask and its
+//! geometric region at the record's pixel are pure functions of (polygon, pixel) that the
+//! resolve recomputes when it needs them — bit for bit what the draw pass would have stored
+//! (`tests/records.rs`, `lazy_masks_equal_the_tilers_row_masks`). A slot therefore costs one
+//! [`Fragment`]; only a record that overflows keeps masks: its tail's OR of the folded
+//! fragments' masks, computed as each fragment folds.
 
 use bitvec::vec::BitVec;
 use glam::Vec3;
 
 use super::fragment::{FixedSum, Fragment};
-use super::geometry::FragmentGeometry;
 
 /// Index of a record (the rank of its pixel among the tagged pixels).
 pub type RecordId = u32;
@@ -87,24 +89,68 @@ impl PixelRank {
         Some(self.before[index / 64] + (word & ((1u64 << bit) - 1)).count_ones())
     }
 
+    /// Records before pixel `index` (the rank of its bit among the tagged pixels).
+    #[inline]
+    pub fn before(&self, index: usize) -> RecordId {
+        let (k, bit) = (index / 64, index % 64);
+        if k == self.words.len() {
+            return self.before[k];
+        }
+        self.before[k] + (self.words[k] & ((1u64 << bit) - 1)).count_ones()
+    }
+
+    /// Whether any pixel in `columns` of any of `rows` is tagged, for an image `width` pixels
+    /// wide (word operations on the bitmap).
+    pub fn any_in(
+        &self,
+        rows: std::ops::Range<u32>,
+        columns: std::ops::Range<u32>,
+        width: u32,
+    ) -> bool {
+        if columns.is_empty() {
+            return false;
+        }
+        rows.into_iter().any(|j| {
+            let first = j as usize * width as usize + columns.start as usize;
+            let end = j as usize * width as usize + columns.end as usize;
+            let (k0, k1) = (first / 64, (end - 1) / 64);
+            (k0..=k1).any(|k| {
+                let mut w = self.words[k];
+                if k == k0 {
+                    w &= u64::MAX << (first % 64);
+                }
+                if k == k1 && !end.is_multiple_of(64) {
+                    w &= u64::MAX >> (64 - end % 64);
+                }
+                w != 0
+            })
+        })
+    }
+
     /// Whether pixel `index` is tagged.
     #[inline]
     pub fn is_tagged(&self, index: usize) -> bool {
         self.words[index / 64] >> (index % 64) & 1 == 1
     }
 
-    /// The tagged pixel indices in ascending order (record id order).
-    pub fn pixels(&self) -> impl Iterator<Item = usize> + '_ {
-        self.words.iter().enumerate().flat_map(|(k, &w)| {
-            let mut w = w;
-            std::iter::from_fn(move || {
-                (w != 0).then(|| {
-                    let b = w.trailing_zeros() as usize;
-                    w &= w - 1;
-                    k * 64 + b
+    /// The tagged pixel indices in `range`, ascending (record id order).
+    pub fn pixels_in(&self, range: std::ops::Range<usize>) -> impl Iterator<Item = usize> + '_ {
+        let words = range.start / 64..range.end.div_ceil(64);
+        let first = words.start;
+        self.words[words]
+            .iter()
+            .enumerate()
+            .flat_map(move |(k, &w)| {
+                let mut w = w;
+                std::iter::from_fn(move || {
+                    (w != 0).then(|| {
+                        let b = w.trailing_zeros() as usize;
+                        w &= w - 1;
+                        (first + k) * 64 + b
+                    })
                 })
             })
-        })
+            .filter(move |p| range.contains(p))
     }
 
     /// Bytes held.
@@ -125,16 +171,13 @@ pub struct RecordStore {
     /// Slots used.
     len: Vec<u8>,
     fragments: Vec<Fragment>,
-    masks: Vec<u64>,
-    /// Keep a [`FragmentGeometry`] per slot.
-    keep_geometry: bool,
-    /// One per slot when `keep_geometry`, else empty.
-    geometry: Vec<FragmentGeometry>,
     /// Tail index per record, or `NO_TAIL`.
     tail_of: Vec<u32>,
     tails: Vec<Tail>,
     /// OR of the folded fragments' masks, `mask_words` per tail.
     tail_masks: Vec<u64>,
+    /// The mask of the fragment being folded.
+    fold_mask: Vec<u64>,
     /// Fragments folded into tails.
     pub tail_folds: u64,
 }
@@ -148,20 +191,12 @@ impl RecordStore {
             start: Vec::new(),
             len: Vec::new(),
             fragments: Vec::new(),
-            masks: Vec::new(),
-            keep_geometry: false,
-            geometry: Vec::new(),
             tail_of: Vec::new(),
             tails: Vec::new(),
             tail_masks: Vec::new(),
+            fold_mask: vec![0; mask_words],
             tail_folds: 0,
         }
-    }
-
-    /// Also keeps the geometry of every kept fragment (call before [`Self::allocate`]).
-    pub fn with_geometry(mut self) -> Self {
-        self.keep_geometry = true;
-        self
     }
 
     /// Number of records.
@@ -205,61 +240,44 @@ impl RecordStore {
         self.tail_masks = vec![0; self.tails.len() * self.mask_words];
         self.len = vec![0; counts.len()];
         self.fragments = vec![Fragment::default(); acc as usize];
-        self.masks = vec![0; acc as usize * self.mask_words];
-        if self.keep_geometry {
-            self.geometry = vec![FragmentGeometry::default(); acc as usize];
-        }
     }
 
     /// Draw pass: adds a visible fragment to record `r`. The kept slots stay sorted by
     /// [`Fragment::order`]; when they are full, the farther of the farthest kept fragment and
-    /// the new one is folded into the tail. `geometry` is kept when the store keeps geometry
-    /// (and must then be given).
+    /// the new one is folded into the tail, its mask written by `mask_of` (only records that
+    /// overflow ever call it).
     pub fn insert(
         &mut self,
         r: RecordId,
         frag: Fragment,
-        mask: &[u64],
-        geometry: Option<&FragmentGeometry>,
+        mut mask_of: impl FnMut(&Fragment, &mut [u64]),
     ) {
         let r = r as usize;
         let start = self.start[r] as usize;
         let cap = self.start[r + 1] as usize - start;
         let len = self.len[r] as usize;
-        let w = self.mask_words;
         let last = start + cap.saturating_sub(1);
         if len == cap {
             if cap == 0 || self.fragments[last].order() <= frag.order() {
-                self.fold(r, &frag, mask);
+                self.fold(r, &frag, &mut mask_of);
                 return;
             }
             // Evict the farthest kept fragment to the tail to make room.
             let evicted = self.fragments[last];
-            let evicted_mask = self.masks[last * w..(last + 1) * w].to_vec();
-            self.fold(r, &evicted, &evicted_mask);
+            self.fold(r, &evicted, &mut mask_of);
             self.len[r] -= 1;
         }
         let len = self.len[r] as usize;
         let mut pos = len;
-        let keep = self.keep_geometry;
         while pos > 0 && self.fragments[start + pos - 1].order() > frag.order() {
             self.fragments[start + pos] = self.fragments[start + pos - 1];
-            if keep {
-                self.geometry[start + pos] = self.geometry[start + pos - 1];
-            }
-            self.masks
-                .copy_within((start + pos - 1) * w..(start + pos) * w, (start + pos) * w);
             pos -= 1;
         }
         self.fragments[start + pos] = frag;
-        if keep {
-            self.geometry[start + pos] = *geometry.expect("the store keeps geometry");
-        }
-        self.masks[(start + pos) * w..(start + pos + 1) * w].copy_from_slice(mask);
         self.len[r] += 1;
     }
 
-    fn fold(&mut self, r: usize, frag: &Fragment, mask: &[u64]) {
+    fn fold(&mut self, r: usize, frag: &Fragment, mask_of: &mut impl FnMut(&Fragment, &mut [u64])) {
         let t = self.tail_of[r];
         assert!(t != NO_TAIL, "record {r} overflowed its counted capacity");
         let w = self.mask_words;
@@ -271,35 +289,21 @@ impl RecordStore {
         tail.coverage.add(f);
         tail.nearest = tail.nearest.min(frag.depth);
         tail.count += 1;
+        mask_of(frag, &mut self.fold_mask);
         for (dst, src) in self.tail_masks[t as usize * w..(t as usize + 1) * w]
             .iter_mut()
-            .zip(mask)
+            .zip(&self.fold_mask)
         {
             *dst |= src;
         }
         self.tail_folds += 1;
     }
 
-    /// The kept fragments of record `r`, nearest first, with their masks.
-    pub fn fragments(&self, r: RecordId) -> (&[Fragment], &[u64]) {
+    /// The kept fragments of record `r`, nearest first.
+    pub fn fragments(&self, r: RecordId) -> &[Fragment] {
         let r = r as usize;
         let start = self.start[r] as usize;
-        let len = self.len[r] as usize;
-        (
-            &self.fragments[start..start + len],
-            &self.masks[start * self.mask_words..(start + len) * self.mask_words],
-        )
-    }
-
-    /// The geometry of the kept fragments of record `r`, beside [`Self::fragments`] (empty
-    /// when the store keeps no geometry).
-    pub fn geometry(&self, r: RecordId) -> &[FragmentGeometry] {
-        if !self.keep_geometry {
-            return &[];
-        }
-        let r = r as usize;
-        let start = self.start[r] as usize;
-        &self.geometry[start..start + self.len[r] as usize]
+        &self.fragments[start..start + self.len[r] as usize]
     }
 
     /// The tail of record `r` and the union of its fragments' masks, if it overflowed.
@@ -326,11 +330,10 @@ impl RecordStore {
             + size_of_val(self.start.as_slice())
             + size_of_val(self.len.as_slice())
             + size_of_val(self.fragments.as_slice())
-            + size_of_val(self.masks.as_slice())
-            + size_of_val(self.geometry.as_slice())
             + size_of_val(self.tail_of.as_slice())
             + size_of_val(self.tails.as_slice())
             + size_of_val(self.tail_masks.as_slice())
+            + size_of_val(self.fold_mask.as_slice())
     }
 }
 
@@ -346,5 +349,49 @@ impl Tail {
             (self.weighted_color[1].value() / f) as f32,
             (self.weighted_color[2].value() / f) as f32,
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SplitMix64;
+
+    /// `before`, `pixels_in` and `any_in` against bit-by-bit twins on random bitmaps whose
+    /// widths are not multiples of 64.
+    #[test]
+    fn rank_queries_match_bit_by_bit_twins() {
+        let mut rng = SplitMix64(7);
+        for (width, height, density) in [(37u32, 11u32, 0.05), (64, 5, 0.3), (130, 9, 0.01)] {
+            let len = (width * height) as usize;
+            let mut tags = BitVec::repeat(false, len);
+            for k in 0..len {
+                tags.set(k, rng.next_unit() < density);
+            }
+            let rank = PixelRank::new(&tags);
+            for k in 0..=len {
+                assert_eq!(
+                    rank.before(k) as usize,
+                    tags[..k].count_ones(),
+                    "before {k}"
+                );
+            }
+            for (a, b) in [(0, len), (3, 200.min(len)), (len / 2, len), (5, 5)] {
+                let want: Vec<usize> = (a..b).filter(|&k| tags[k]).collect();
+                assert_eq!(rank.pixels_in(a..b).collect::<Vec<_>>(), want);
+            }
+            for _ in 0..400 {
+                let j0 = (rng.next_unit() * f64::from(height)) as u32;
+                let j1 = (j0 + 1 + (rng.next_unit() * 3.0) as u32).min(height);
+                let i0 = (rng.next_unit() * f64::from(width)) as u32;
+                let i1 = (i0 + (rng.next_unit() * 70.0) as u32).min(width);
+                let want = (j0..j1).any(|j| (i0..i1).any(|i| tags[(j * width + i) as usize]));
+                assert_eq!(
+                    rank.any_in(j0..j1, i0..i1, width),
+                    want,
+                    "{j0}..{j1} × {i0}..{i1}"
+                );
+            }
+        }
     }
 }
