@@ -201,6 +201,24 @@ fn records_are_bit_identical_for_any_threads_and_bands() {
 }
 
 #[test]
+fn priority_is_bit_identical_for_any_threads_and_bands() {
+    for (name, s) in scenes() {
+        for (spec, f) in [("priority", Filter::Tent2), ("priority/adjacency", Filter::Box)] {
+            let Ok(Method::Priority(o)) = spec.parse::<Method>() else {
+                panic!("{spec} is not a priority spec")
+            };
+            let what = format!("{spec} {f} {name}");
+            // Bytes include the bands' polygon lists: not compared.
+            let counters = |r: &Rendered| vec![r.stats.samples, r.stats.fragments];
+            assert!(
+                check_counting(&what, counters, |b| o.render_banded(&s, f, b)) > 0,
+                "{what}"
+            );
+        }
+    }
+}
+
+#[test]
 fn render_uses_the_fixed_bands() {
     // `Renderer::render` is `render_banded(BAND_ROWS)`, whatever the pool.
     let s = screen("layers-20k", 200, 190);

@@ -71,10 +71,22 @@ impl FilterTiler {
         poly: &[DVec2],
         width: u32,
         height: u32,
+        emit: impl FnMut(u32, u32, f64),
+    ) -> TileStats {
+        self.tile_within(coverage, poly, width, 0..height, emit)
+    }
+
+    /// [`Self::tile`] for the pixel rows in `rows` only (see [`Self::rows_within`]).
+    pub fn tile_within(
+        &mut self,
+        coverage: &Coverage,
+        poly: &[DVec2],
+        width: u32,
+        rows: std::ops::Range<u32>,
         mut emit: impl FnMut(u32, u32, f64),
     ) -> TileStats {
         let mut stats = TileStats::default();
-        self.rows(coverage.filter().radius(), poly, width, height, |row| {
+        self.rows_within(coverage.filter().radius(), poly, width, rows, |row| {
             let cy = row.y as f64 + 0.5;
             for i in row.span.clone() {
                 if row.interior.contains(&i) {

@@ -147,12 +147,22 @@ pub(crate) fn band_range(band: usize, band_rows: u32, height: u32) -> Range<u32>
 /// meets its rows (pixel row `j` is `[j, j + 1)`). A polygon is listed in every band it may
 /// reach; the renderers themselves decide exactly which samples fall in a band.
 pub(crate) fn bin_by_band(scene: &ScreenScene, band_rows: u32, margin: f64) -> Vec<Vec<u32>> {
+    bin_by_band_in(scene, 0..scene.polygons.len(), band_rows, margin)
+}
+
+/// [`bin_by_band`] for the polygons `order` names, each band listing them in that order.
+pub(crate) fn bin_by_band_in(
+    scene: &ScreenScene,
+    order: impl IntoIterator<Item = usize>,
+    band_rows: u32,
+    margin: f64,
+) -> Vec<Vec<u32>> {
     let band_rows = band_rows.max(1);
     let count = scene.height.div_ceil(band_rows) as usize;
     let mut bins = vec![Vec::new(); count];
     let last = f64::from(scene.height) - 1.0;
-    for (k, poly) in scene.polygons.iter().enumerate() {
-        let (lo, hi) = poly.bounds();
+    for k in order {
+        let (lo, hi) = scene.polygons[k].bounds();
         let (top, bottom) = (lo.y - margin, hi.y + margin);
         if !(bottom >= 0.0 && top < f64::from(scene.height)) {
             continue;

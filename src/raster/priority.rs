@@ -20,7 +20,10 @@
 use bitvec::vec::BitVec;
 use glam::DVec2;
 
+use rayon::prelude::*;
+
 use super::edges::{SampleLattice, walk};
+use super::point::{BAND_ROWS, band_range, bin_by_band_in};
 use super::{RenderStats, Rendered, Renderer};
 use crate::coverage::tiler::FilterTiler;
 use crate::coverage::{Coverage, CoverageMode};
@@ -79,6 +82,17 @@ impl Renderer for PriorityOptions {
     }
 
     fn render(&self, scene: &ScreenScene, filter: Filter) -> Rendered {
+        self.render_banded(scene, filter, BAND_ROWS)
+    }
+}
+
+impl PriorityOptions {
+    /// [`Renderer::render`] with bands of `band_rows` pixel rows (at least 1), composited in
+    /// parallel: each band takes the polygons that reach it in the global back-to-front order
+    /// and composites only into its own rows, so every pixel sees the same polygons in the
+    /// same order — the image does not depend on `band_rows` or on the thread count.
+    pub fn render_banded(&self, scene: &ScreenScene, filter: Filter, band_rows: u32) -> Rendered {
+        let band_rows = band_rows.max(1);
         let mut stats = RenderStats::named(self.label());
         let coverage = Coverage::new(filter, self.coverage).expect("validated coverage mode");
         let (w, h) = (scene.width, scene.height);
@@ -88,70 +102,98 @@ impl Renderer for PriorityOptions {
                 Tags::build(scene, &Adjacency::build(scene), r, &TagOptions::DEFAULT)
             })
         });
-        let order = stats.time("sort", || back_to_front(scene));
+        let bins = stats.time("sort", || {
+            bin_by_band_in(scene, back_to_front(scene), band_rows, r + 1.0)
+        });
         let mut image = LinearImage::filled(w, h, scene.background);
-        let mut tiler = FilterTiler::new();
         let lattice = SampleLattice::pixel_centres(w, h);
-        let mut own: BitVec = BitVec::repeat(false, scene.pixel_count());
-        let mut marked: Vec<(DVec2, DVec2)> = Vec::new();
-        let mut fragments = 0u64;
-        let mut samples = 0u64;
-        stats.time("draw", || {
-            for &k in &order {
-                let poly = &scene.polygons[k];
-                let points = poly.point_vec();
-                let Some(tags) = &tags else {
-                    tiler.tile(&coverage, &points, w, h, |i, j, f| {
-                        let c = DVec2::new(i as f64 + 0.5, j as f64 + 0.5);
-                        let px = &mut image.pixels[j as usize * w as usize + i as usize];
-                        *px = poly.color.at(c.x, c.y) * f as f32 + *px * (1.0 - f as f32);
-                        fragments += 1;
-                    });
-                    continue;
-                };
-                // Pixels whose footprint this polygon's own tagged edges enter are filtered.
-                marked.clear();
-                let n = points.len();
-                for e in 0..n {
-                    if tags.edge(poly, e) {
-                        let (a, b) = (points[e], points[(e + 1) % n]);
-                        segment_footprint_pixels(w, h, a, b, r, |k| own.set(k, true));
-                        marked.push((a, b));
-                    }
-                }
-                walk(poly, &lattice, |span| {
-                    for i in span.start..span.end {
-                        let k = span.row as usize * w as usize + i as usize;
-                        if !own[k] {
-                            image.pixels[k] = poly.color.at(lattice.x(i), span.y);
-                            samples += 1;
+        let chunk = (band_rows as usize * w as usize).max(1);
+        let (fragments, samples) = stats.time("draw", || {
+            image
+                .pixels
+                .par_chunks_mut(chunk)
+                .zip(bins.par_iter())
+                .enumerate()
+                .map(|(band, (pixels, polys))| {
+                    let rows = band_range(band, band_rows, h);
+                    let first = rows.start as usize * w as usize;
+                    let owned = first..first + pixels.len();
+                    let mut tiler = FilterTiler::new();
+                    let mut own: BitVec = BitVec::repeat(false, pixels.len());
+                    let mut marked: Vec<(DVec2, DVec2)> = Vec::new();
+                    let (mut fragments, mut samples) = (0u64, 0u64);
+                    for &k in polys {
+                        let poly = &scene.polygons[k as usize];
+                        let points = poly.point_vec();
+                        let Some(tags) = &tags else {
+                            tiler.tile_within(&coverage, &points, w, rows.clone(), |i, j, f| {
+                                let c = DVec2::new(i as f64 + 0.5, j as f64 + 0.5);
+                                let px = &mut pixels[j as usize * w as usize + i as usize - first];
+                                *px = poly.color.at(c.x, c.y) * f as f32 + *px * (1.0 - f as f32);
+                                fragments += 1;
+                            });
+                            continue;
+                        };
+                        // Pixels whose footprint this polygon's own tagged edges enter are
+                        // filtered.
+                        marked.clear();
+                        let n = points.len();
+                        let mark = |a, b, on: bool, own: &mut BitVec| {
+                            segment_footprint_pixels(w, h, a, b, r, |k| {
+                                if owned.contains(&k) {
+                                    own.set(k - first, on);
+                                }
+                            })
+                        };
+                        for e in 0..n {
+                            if tags.edge(poly, e) {
+                                let (a, b) = (points[e], points[(e + 1) % n]);
+                                mark(a, b, true, &mut own);
+                                marked.push((a, b));
+                            }
+                        }
+                        walk(poly, &lattice, |span| {
+                            if !rows.contains(&span.row) {
+                                return;
+                            }
+                            for i in span.start..span.end {
+                                let k = span.row as usize * w as usize + i as usize - first;
+                                if !own[k] {
+                                    pixels[k] = poly.color.at(lattice.x(i), span.y);
+                                    samples += 1;
+                                }
+                            }
+                        });
+                        if !marked.is_empty() {
+                            tiler.tile_within(&coverage, &points, w, rows.clone(), |i, j, f| {
+                                let k = j as usize * w as usize + i as usize - first;
+                                if own[k] {
+                                    let c = DVec2::new(i as f64 + 0.5, j as f64 + 0.5);
+                                    let px = &mut pixels[k];
+                                    *px =
+                                        poly.color.at(c.x, c.y) * f as f32 + *px * (1.0 - f as f32);
+                                    fragments += 1;
+                                }
+                            });
+                            // Clear this polygon's marks for the next one, in time proportional
+                            // to its edges rather than the band.
+                            for &(a, b) in &marked {
+                                mark(a, b, false, &mut own);
+                            }
                         }
                     }
-                });
-                if !marked.is_empty() {
-                    tiler.tile(&coverage, &points, w, h, |i, j, f| {
-                        let k = j as usize * w as usize + i as usize;
-                        if own[k] {
-                            let c = DVec2::new(i as f64 + 0.5, j as f64 + 0.5);
-                            let px = &mut image.pixels[k];
-                            *px = poly.color.at(c.x, c.y) * f as f32 + *px * (1.0 - f as f32);
-                            fragments += 1;
-                        }
-                    });
-                    // Clear this polygon's marks for the next one, in time proportional to its
-                    // edges rather than the image.
-                    for &(a, b) in &marked {
-                        segment_footprint_pixels(w, h, a, b, r, |k| own.set(k, false));
-                    }
-                }
-            }
+                    (fragments, samples)
+                })
+                .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
         });
         stats.fragments = fragments;
         stats.samples = samples;
         stats.set_bytes(
             image.bytes()
                 + tags.as_ref().map_or(0, Tags::bytes)
-                + std::mem::size_of_val(own.as_raw_slice()),
+                + bins.iter().map(|b| std::mem::size_of_val(b.as_slice())).sum::<usize>()
+                // The bands' own-pixel bits, one per pixel in all.
+                + scene.pixel_count().div_ceil(8),
             scene.pixel_count(),
         );
         Rendered { image, stats }

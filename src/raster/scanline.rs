@@ -141,28 +141,59 @@ fn edge_x(a: DVec2, b: DVec2, y: f64) -> f64 {
     a.x + (b.x - a.x) * t
 }
 
+/// Reusable buffers of [`visible_segments`].
+#[derive(Default)]
+struct EnvelopeScratch {
+    events: Vec<f64>,
+    /// Span indices by `x0`.
+    by_start: Vec<usize>,
+    /// Spans over the current interval, in index order.
+    active: Vec<usize>,
+}
+
 /// Appends the lower envelope of `spans` (nearest depth wins; equal depth: the one nearer to
 /// the right, then the lower polygon id) to `out`, merging touching pieces of one polygon.
-fn visible_segments(spans: &[LineSpan], events: &mut Vec<f64>, out: &mut Vec<Segment>) {
-    events.clear();
-    for s in spans {
-        events.push(s.x0);
-        events.push(s.x1);
+///
+/// Between consecutive span ends the candidates are the spans over the interval's midpoint.
+/// The midpoints increase, so the candidate set is kept incrementally — spans enter in order
+/// of `x0` and leave once `x1` falls behind — and is visited in index order, as the naive
+/// scan over all spans (the naive twin in the tests) visits it: the same comparisons
+/// in the same order, hence the same segments, in time linear in the spans over each interval
+/// rather than in all spans of the line.
+fn visible_segments(spans: &[LineSpan], s: &mut EnvelopeScratch, out: &mut Vec<Segment>) {
+    s.events.clear();
+    for sp in spans {
+        s.events.push(sp.x0);
+        s.events.push(sp.x1);
     }
-    events.sort_by(f64::total_cmp);
-    events.dedup();
+    s.events.sort_by(f64::total_cmp);
+    s.events.dedup();
+    s.by_start.clear();
+    s.by_start
+        .extend((0..spans.len()).filter(|&i| !spans[i].x0.is_nan() && !spans[i].x1.is_nan()));
+    s.by_start
+        .sort_by(|&i, &j| spans[i].x0.total_cmp(&spans[j].x0));
+    s.active.clear();
+    let mut entered = 0;
     let nearer = |a: &LineSpan, b: &LineSpan, x: f64| {
         (a.z(x), a.dz, a.id)
             .partial_cmp(&(b.z(x), b.dz, b.id))
             .is_some_and(|o| o.is_lt())
     };
-    for w in events.windows(2) {
+    for w in s.events.windows(2) {
         let (a, b) = (w[0], w[1]);
         if b <= a {
             continue;
         }
         let mid = 0.5 * (a + b);
-        let mut active = spans.iter().filter(|s| s.x0 <= mid && s.x1 >= mid);
+        while entered < s.by_start.len() && spans[s.by_start[entered]].x0 <= mid {
+            let i = s.by_start[entered];
+            let at = s.active.partition_point(|&k| k < i);
+            s.active.insert(at, i);
+            entered += 1;
+        }
+        s.active.retain(|&i| spans[i].x1 >= mid);
+        let mut active = s.active.iter().map(|&i| &spans[i]);
         let Some(first) = active.next() else {
             continue;
         };
@@ -171,20 +202,20 @@ fn visible_segments(spans: &[LineSpan], events: &mut Vec<f64>, out: &mut Vec<Seg
         loop {
             // The earliest point in (x, b) where another span dips below the current one.
             let mut next: Option<(f64, LineSpan)> = None;
-            for s in spans.iter().filter(|s| s.x0 <= mid && s.x1 >= mid) {
-                if s.dz < cur.dz {
-                    let xc = (s.z0 - cur.z0) / (cur.dz - s.dz);
-                    if xc > x && xc < b && next.is_none_or(|(bx, bs)| (xc, s.id) < (bx, bs.id)) {
-                        next = Some((xc, *s));
+            for sp in s.active.iter().map(|&i| &spans[i]) {
+                if sp.dz < cur.dz {
+                    let xc = (sp.z0 - cur.z0) / (cur.dz - sp.dz);
+                    if xc > x && xc < b && next.is_none_or(|(bx, bs)| (xc, sp.id) < (bx, bs.id)) {
+                        next = Some((xc, *sp));
                     }
                 }
             }
             let end = next.map_or(b, |(xc, _)| xc);
             push_segment(out, x, end, cur.poly);
             match next {
-                Some((xc, s)) => {
+                Some((xc, sp)) => {
                     x = xc;
-                    cur = s;
+                    cur = sp;
                 }
                 None => break,
             }
@@ -343,7 +374,7 @@ impl ScanlineOptions {
         let mut next_poly = 0;
         let mut active: Vec<ActivePolygon> = Vec::new();
         let mut spans: Vec<LineSpan> = Vec::new();
-        let mut events = Vec::new();
+        let mut envelope = EnvelopeScratch::default();
         let mut segments = Vec::new();
         let mut row_weights: Vec<(usize, f64)> = Vec::new();
         for s in lines {
@@ -390,7 +421,7 @@ impl ScanlineOptions {
                 }
             }
             segments.clear();
-            visible_segments(&spans, &mut events, &mut segments);
+            visible_segments(&spans, &mut envelope, &mut segments);
             if owned {
                 segment_count += segments.len() as u64;
             }
@@ -459,7 +490,86 @@ fn splat(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The naive twin of [`visible_segments`]: every span tested against every interval.
+    fn visible_segments_naive(spans: &[LineSpan], out: &mut Vec<Segment>) {
+        let mut events = Vec::new();
+        for s in spans {
+            events.push(s.x0);
+            events.push(s.x1);
+        }
+        events.sort_by(f64::total_cmp);
+        events.dedup();
+        let nearer = |a: &LineSpan, b: &LineSpan, x: f64| {
+            (a.z(x), a.dz, a.id)
+                .partial_cmp(&(b.z(x), b.dz, b.id))
+                .is_some_and(|o| o.is_lt())
+        };
+        for w in events.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            if b <= a {
+                continue;
+            }
+            let mid = 0.5 * (a + b);
+            let mut active = spans.iter().filter(|s| s.x0 <= mid && s.x1 >= mid);
+            let Some(first) = active.next() else {
+                continue;
+            };
+            let mut cur = *active.fold(first, |best, s| if nearer(s, best, a) { s } else { best });
+            let mut x = a;
+            loop {
+                // The earliest point in (x, b) where another span dips below the current one.
+                let mut next: Option<(f64, LineSpan)> = None;
+                for s in spans.iter().filter(|s| s.x0 <= mid && s.x1 >= mid) {
+                    if s.dz < cur.dz {
+                        let xc = (s.z0 - cur.z0) / (cur.dz - s.dz);
+                        if xc > x && xc < b && next.is_none_or(|(bx, bs)| (xc, s.id) < (bx, bs.id))
+                        {
+                            next = Some((xc, *s));
+                        }
+                    }
+                }
+                let end = next.map_or(b, |(xc, _)| xc);
+                push_segment(out, x, end, cur.poly);
+                match next {
+                    Some((xc, s)) => {
+                        x = xc;
+                        cur = s;
+                    }
+                    None => break,
+                }
+            }
+        }
+    }
     use glam::Vec3;
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(300))]
+
+        /// The incremental envelope gives the naive scan's segments, bit for bit: random spans
+        /// on a few coarse coordinates (so ends coincide and depths tie) and fine ones.
+        #[test]
+        fn envelope_equals_the_naive_scan(
+            raw in proptest::collection::vec(
+                (0u32..40, 1u32..30, -8i32..8, -4i32..4, 0u32..6, proptest::bool::ANY),
+                0..40,
+            )
+        ) {
+            let spans: Vec<LineSpan> = raw
+                .iter()
+                .enumerate()
+                .map(|(k, &(x, len, z, dz, id, fine))| {
+                    let q = if fine { 0.37 } else { 0.5 };
+                    let x0 = f64::from(x) * q;
+                    span(x0, x0 + f64::from(len) * q, f64::from(z) * 0.25, f64::from(dz) * 0.125, id + k as u32 % 2)
+                })
+                .collect();
+            let (mut fast, mut naive) = (Vec::new(), Vec::new());
+            visible_segments(&spans, &mut EnvelopeScratch::default(), &mut fast);
+            visible_segments_naive(&spans, &mut naive);
+            proptest::prop_assert_eq!(fast, naive);
+        }
+    }
 
     fn span(x0: f64, x1: f64, z0: f64, dz: f64, id: u32) -> LineSpan {
         LineSpan {
@@ -477,7 +587,7 @@ mod tests {
         // Span 0 rises, span 1 falls: they cross at x = 5.
         let spans = [span(0.0, 10.0, 0.0, 0.1, 0), span(2.0, 8.0, 1.0, -0.1, 1)];
         let mut out = Vec::new();
-        visible_segments(&spans, &mut Vec::new(), &mut out);
+        visible_segments(&spans, &mut EnvelopeScratch::default(), &mut out);
         assert_eq!(
             out,
             vec![
