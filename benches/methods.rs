@@ -6,13 +6,14 @@
 //!
 //! Stages of records (`records-stages/<scene>/<phase>`) are timed from the
 //! [`RenderStats::phases`](prefilter::raster::RenderStats) of each render (criterion's
-//! `iter_custom`): tag, draw and resolve (cull and count, two cheap passes, are in `--stats`).
+//! `iter_custom`): tag, cull, count, draw and resolve, on `mesh-field`, `layers-20k` and the
+//! Crow pattern at 1024².
 //!
 //! Kept short so that `cargo bench` ends in a few minutes on 2 cores: 10 samples of one
 //! iteration each (flat sampling), 1 s warm-up, 3 s measurement. Scanline is left out on
-//! `mesh-field` and `layers-20k`: its visible-segment search is quadratic in the spans on a
-//! sub-scanline, and these scenes have hundreds per line, so a render takes tens of seconds
-//! there (measured in the perf branch report); run it with `prefilter render --stats`.
+//! `mesh-field` and `layers-20k`: with 16 sub-scanlines per row and hundreds of spans per
+//! line a render takes seconds there (about 6 s on `mesh-field`), which ten samples would
+//! turn into minutes; run it with `prefilter render --stats` or `prefilter compare`.
 //! Rayon uses all cores; set `RAYON_NUM_THREADS` to pin the thread count.
 
 use std::time::Duration;
@@ -34,7 +35,7 @@ const SCENES: [(&str, u32, u32, bool); 4] = [
 const METHODS: [&str; 5] = ["point", "supersample/4", "records", "scanline", "priority"];
 
 /// Phases of the records method.
-const RECORD_PHASES: [&str; 3] = ["tag", "draw", "resolve"];
+const RECORD_PHASES: [&str; 5] = ["tag", "cull", "count", "draw", "resolve"];
 
 fn screen(name: &str, w: u32, h: u32) -> ScreenScene {
     let p = patterns::find(name).expect("built-in scene");
@@ -72,7 +73,7 @@ fn methods(c: &mut Criterion) {
 
 fn record_stages(c: &mut Criterion) {
     let method: Method = "records".parse().expect("method spec");
-    for (name, w, h, _) in &SCENES[..2] {
+    for (name, w, h, _) in &SCENES[..3] {
         let s = screen(name, *w, *h);
         let mut g = configure(c, &format!("records-stages/{name}"));
         for phase in RECORD_PHASES {
