@@ -7,7 +7,8 @@
 //!
 //! - [`mesh_field`]: a continuous, lit, Gouraud-shaded height field of about 200 000 triangles
 //!   at 1920 × 1080 (shared vertex indices: only its silhouettes against the floating objects
-//!   are edges to filter), plus [`FIELD_OBJECTS`] small faceted pyramids floating in front.
+//!   are edges to filter), plus [`FIELD_OBJECTS`] small faceted pyramids floating in front;
+//!   [`mesh_field_with`] builds it with any number of triangles (the scaling study's scenes).
 //! - [`layers_20k`]: 20 000 flat triangles 3–40 px across at 1024 × 1024, each its own
 //!   surface at its own depth: the worst case for a depth buffer with coverage records, every
 //!   edge a surface edge and many pixels several layers deep.
@@ -57,17 +58,30 @@ fn height(u: f64, v: f64, t: f64) -> (f64, DVec2) {
     (h, grad)
 }
 
-/// Grid cells `(nx, ny)` of the field for a `width × height` image: square cells of side `c`
-/// with `(W/c + 2m)(H/c + 2m) ≈ N/2` (`N` triangles scaled by pixel count, `m` the margin),
-/// rounded to whole cells; `(0, 0)` for an empty image.
-pub fn field_grid(width: u32, height: u32) -> (u32, u32) {
-    let (w, h) = (f64::from(width), f64::from(height));
+/// Height-field triangles of `mesh-field` for a `width × height` image: [`FIELD_TRIANGLES`]
+/// scaled by pixel count against [`FIELD_SIZE`].
+pub fn field_triangles(width: u32, height: u32) -> f64 {
     let base = f64::from(FIELD_SIZE.0) * f64::from(FIELD_SIZE.1);
-    let cells = FIELD_TRIANGLES / 2.0 * w * h / base;
+    FIELD_TRIANGLES * f64::from(width) * f64::from(height) / base
+}
+
+/// Grid cells `(nx, ny)` of `mesh-field`'s height field for a `width × height` image:
+/// [`field_grid_with`] for [`field_triangles`].
+pub fn field_grid(width: u32, height: u32) -> (u32, u32) {
+    field_grid_with(width, height, field_triangles(width, height))
+}
+
+/// Grid cells `(nx, ny)` of a height field of about `triangles` triangles over a
+/// `width × height` image: square cells of side `c` with `(W/c + 2m)(H/c + 2m) ≈ N/2`
+/// (`N = triangles`, `m` the margin [`FIELD_MARGIN_CELLS`]), rounded to whole cells; `(0, 0)`
+/// for an empty image, a count that is not finite, or too few triangles for the margin.
+pub fn field_grid_with(width: u32, height: u32, triangles: f64) -> (u32, u32) {
+    let (w, h) = (f64::from(width), f64::from(height));
+    let cells = triangles / 2.0;
     let m = f64::from(FIELD_MARGIN_CELLS);
     // W H s² + 2m (W + H) s + 4m² = cells, for s = 1/c: the positive root.
     let (qa, qb, qc) = (w * h, 2.0 * m * (w + h), 4.0 * m * m - cells);
-    if w * h <= 0.0 || qc >= 0.0 {
+    if w * h <= 0.0 || !triangles.is_finite() || qc >= 0.0 {
         return (0, 0);
     }
     let s = (-qb + (qb * qb - 4.0 * qa * qc).sqrt()) / (2.0 * qa);
@@ -88,10 +102,21 @@ pub fn field_grid(width: u32, height: u32) -> (u32, u32) {
 /// viewer, base radius 6–24 px at 1080 rows (scaled with the height, at least 2 px), tilted up
 /// to 0.35 rad, at depths 0.15–0.3, each its own lit mesh with its own colour (face normals:
 /// faceted). Positions and shapes come from a fixed hash. Every polygon faces the camera.
+///
+/// It is [`mesh_field_with`] for [`field_triangles`].
 pub fn mesh_field(width: u32, height_px: u32, t: f64) -> Scene {
+    mesh_field_with(width, height_px, field_triangles(width, height_px), t)
+}
+
+/// A `mesh-field`-like scene whose height field has about `triangles` triangles (a
+/// [`field_grid_with`] grid) instead of [`mesh_field`]'s density: the same landscape, lighting
+/// and floating objects ([`FIELD_OBJECTS`] × [`PYRAMID_SIDES`] triangles on top of the
+/// field's), only finer or coarser — the scene of the lab's scaling study
+/// ([`crate::lab::scaling`]). Fewer triangles than the margin needs leave the field empty.
+pub fn mesh_field_with(width: u32, height_px: u32, triangles: f64, t: f64) -> Scene {
     let mut scene = flat_scene(width, height_px, Vec3::new(0.02, 0.03, 0.05));
     let (w, h) = (f64::from(width), f64::from(height_px));
-    let (nx, ny) = field_grid(width, height_px);
+    let (nx, ny) = field_grid_with(width, height_px, triangles);
     scene.materials.push(Material {
         base_color: Vec3::ONE,
         lit: true,
