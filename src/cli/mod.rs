@@ -4,6 +4,7 @@ mod animate;
 mod args;
 mod compare;
 mod render;
+mod scaling;
 mod scenes;
 mod sweep;
 
@@ -37,6 +38,8 @@ enum Command {
     Animate(animate::AnimateArgs),
     /// Every method on every failure scene: one contact sheet and a markdown report.
     Gallery(sweep::GalleryArgs),
+    /// Time and bytes per pixel against triangle count and resolution, with growth exponents.
+    Scaling(scaling::ScalingArgs),
 }
 
 /// Parses the command line and runs the subcommand; errors are printed and exit non-zero.
@@ -57,6 +60,7 @@ pub fn run() -> ExitCode {
         Command::Sweep(args) => sweep::run(args),
         Command::Animate(args) => animate::run(args),
         Command::Gallery(args) => sweep::run_gallery(args),
+        Command::Scaling(args) => scaling::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -15,6 +15,8 @@
 //! - [`animate`]: frames over `t`, GIFs, temporal figures ([`crate::metrics::temporal`]).
 //! - [`continuity`]: image change per unit of vertex motion.
 //! - [`gallery`]: every method on every failure scene, one sheet and one report.
+//! - [`scaling`]: time and bytes per pixel against triangle count and resolution, with the
+//!   fitted growth exponents.
 //! - [`pareto`]: the Pareto front of (cost, error) points.
 //! - [`chart`]: the plotters charts, with a bundled font.
 
@@ -25,6 +27,7 @@ pub mod continuity;
 pub mod gallery;
 pub mod measure;
 pub mod pareto;
+pub mod scaling;
 pub mod sweep;
 pub mod table;
 
