@@ -498,7 +498,7 @@ const CHART_KINDS: [ChartKind; 2] = [
     ),
     (
         "bytes-per-pixel",
-        "working memory, bytes per pixel (log)",
+        "working memory, bytes per pixel (log; legend: total bytes B)",
         |r| r.bytes_per_pixel,
         |f| f.bytes.as_ref(),
         "B",
