@@ -227,7 +227,7 @@ pub struct ScalingRow {
 pub struct PowerFit {
     pub exponent: f64,
     pub coefficient: f64,
-    /// Coefficient of determination on the log–log points (1 when every `ln y` is equal).
+    /// Coefficient of determination on the log–log points (1 when every `y` is equal).
     pub r2: f64,
     /// Points used (positive and finite `x` and `y`).
     pub points: usize,
@@ -258,6 +258,15 @@ pub fn fit_power(points: &[(f64, f64)]) -> Option<PowerFit> {
     if sxx <= 0.0 {
         return None;
     }
+    if logs.iter().all(|p| p.1 == logs[0].1) {
+        // Constant y: exactly no growth (the mean of equal logarithms may be an ulp off).
+        return Some(PowerFit {
+            exponent: 0.0,
+            coefficient: logs[0].1.exp(),
+            r2: 1.0,
+            points: logs.len(),
+        });
+    }
     let sxy: f64 = logs.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
     let a = sxy / sxx;
     let b = my - a * mx;
@@ -266,11 +275,7 @@ pub fn fit_power(points: &[(f64, f64)]) -> Option<PowerFit> {
     Some(PowerFit {
         exponent: a,
         coefficient: b.exp(),
-        r2: if ss_tot > 0.0 {
-            1.0 - ss_res / ss_tot
-        } else {
-            1.0
-        },
+        r2: 1.0 - ss_res / ss_tot,
         points: logs.len(),
     })
 }
@@ -451,6 +456,14 @@ pub fn exponent_text(fit: Option<&PowerFit>) -> String {
     }
 }
 
+/// An exponent and, unless the points were constant, its fit's `r²`: `0.51 (r² 0.92)`.
+fn exponent_with_r2(fit: Option<&PowerFit>) -> String {
+    match fit {
+        Some(f) if f.r2 < 1.0 => format!("{} (r² {:.2})", exponent_text(fit), f.r2),
+        _ => exponent_text(fit),
+    }
+}
+
 /// The CSV columns of [`ScalingResult::csv`], in order.
 pub const SCALING_CSV_COLUMNS: &[&str] = &[
     "study",
@@ -610,11 +623,11 @@ impl ScalingResult {
                 let p = self.fit_of(Study::Resolution, spec);
                 vec![
                     format!("`{}`", short_spec(spec)),
-                    exponent_text(t.and_then(|f| f.time.as_ref())),
-                    exponent_text(t.and_then(|f| f.bytes.as_ref())),
-                    exponent_text(t.and_then(|f| f.tagged.as_ref())),
-                    exponent_text(p.and_then(|f| f.time.as_ref())),
-                    exponent_text(p.and_then(|f| f.bytes.as_ref())),
+                    exponent_with_r2(t.and_then(|f| f.time.as_ref())),
+                    exponent_with_r2(t.and_then(|f| f.bytes.as_ref())),
+                    exponent_with_r2(t.and_then(|f| f.tagged.as_ref())),
+                    exponent_with_r2(p.and_then(|f| f.time.as_ref())),
+                    exponent_with_r2(p.and_then(|f| f.bytes.as_ref())),
                 ]
             })
             .collect();
@@ -662,7 +675,8 @@ impl ScalingResult {
         }
         out.push_str(
             "\ngrowth exponents a of y ≈ c·xᵃ (least squares on log–log; x = triangles or \
-             pixels, y = median time or total bytes):\n\n",
+             pixels, y = median time, total bytes or tagged pixels; r² of the fit unless y is \
+             constant):\n\n",
         );
         out.push_str(&self.exponents_markdown());
         out
@@ -673,7 +687,7 @@ impl ScalingResult {
         let mut s = format!(
             "# Scaling study\n\n{}.\n\nGrowth exponents `a` of `y ≈ c·xᵃ`, least squares on \
              log–log (x: triangles at a fixed size, or pixels at a fixed density; y: median \
-             time, total bytes, tagged pixels):\n\n",
+             time, total bytes, tagged pixels; r² of the fit unless y is constant):\n\n",
             self.settings()
         );
         s.push_str(&self.exponents_markdown());
@@ -790,8 +804,15 @@ mod tests {
         assert!(fit_power(&[(1.0, 1.0), (0.0, 5.0), (-1.0, 2.0)]).is_none());
         let flat = fit_power(&[(1.0, 7.0), (10.0, 7.0), (0.0, 9.0)]).unwrap();
         assert_eq!((flat.exponent, flat.r2, flat.points), (0.0, 1.0, 2));
-        assert_eq!(exponent_text(Some(&flat)), "0.00");
+        // Equal values whose logarithms need not average exactly.
+        let y = 20.0 * 2_073_600.0;
+        let flat = fit_power(&[(1e3, y), (4e3, y), (1.6e4, y), (1e6, y), (3e5, y), (7.0, y)]);
+        assert_eq!(flat.map(|f| (f.exponent, f.r2)), Some((0.0, 1.0)));
+        assert_eq!(exponent_text(flat.as_ref()), "0.00");
+        assert_eq!(exponent_with_r2(flat.as_ref()), "0.00");
         assert_eq!(exponent_text(None), "–");
+        let line = fit_power(&[(1.0, 1.0), (2.0, 2.2), (4.0, 3.9)]);
+        assert!(exponent_with_r2(line.as_ref()).contains("(r² 0.99)"));
     }
 
     #[test]
