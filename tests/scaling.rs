@@ -168,10 +168,11 @@ fn a_quick_study_writes_sane_files_and_records_memory_follows_the_tagged_pixels(
     assert_eq!(json["fits"].as_array().unwrap().len(), 6);
 
     // Records keep records only at tagged pixels: with tagging the edges of a few dozen
-    // objects, without it every pixel. The memory above the z-buffer follows the tagged
-    // pixels within a factor of 4 (an edge pixel holds more fragments than an interior one)
+    // objects, without it every pixel. The record store's bytes follow the tagged pixels
+    // within a factor of 4 (an edge pixel holds more fragments than an interior one)
     // although they differ by more than 10× — a store of W × H × K would hold the same bytes
-    // either way, a ratio below 0.1 here.
+    // either way, a ratio below 0.1 here. (The whole render's bytes above the z-buffer also
+    // hold the tagging's per-triangle structures, which do not follow the tagged pixels.)
     for study in [Study::Triangles, Study::Resolution] {
         for (on, off) in rows(&result, study, records)
             .into_iter()
@@ -186,12 +187,12 @@ fn a_quick_study_writes_sane_files_and_records_memory_follows_the_tagged_pixels(
                 on.width,
                 on.height
             );
-            let extra =
-                |r: &prefilter::lab::scaling::ScalingRow| (r.bytes - r.zbuffer_bytes) as f64;
+            let extra = |r: &prefilter::lab::scaling::ScalingRow| r.record_bytes as f64;
+            assert!(extra(on) > 0.0 && on.record_bytes < on.bytes - on.zbuffer_bytes);
             let ratio = (extra(off) / extra(on)) / tagged;
             assert!(
                 (0.25..4.0).contains(&ratio),
-                "{} {}x{}: bytes above the z-buffer {} vs {}, tagged {} vs {}",
+                "{} {}x{}: record store bytes {} vs {}, tagged {} vs {}",
                 study.name(),
                 on.width,
                 on.height,

@@ -203,7 +203,10 @@ fn records_are_bit_identical_for_any_threads_and_bands() {
 #[test]
 fn priority_is_bit_identical_for_any_threads_and_bands() {
     for (name, s) in scenes() {
-        for (spec, f) in [("priority", Filter::Tent2), ("priority/adjacency", Filter::Box)] {
+        for (spec, f) in [
+            ("priority", Filter::Tent2),
+            ("priority/adjacency", Filter::Box),
+        ] {
             let Ok(Method::Priority(o)) = spec.parse::<Method>() else {
                 panic!("{spec} is not a priority spec")
             };

@@ -214,6 +214,8 @@ pub struct ScalingRow {
     pub tagged_fraction: f64,
     /// Bytes of `point` (a colour + depth z-buffer) on the same scene.
     pub zbuffer_bytes: u64,
+    /// Bytes of the record store alone (`RenderStats::record_bytes`; 0 for other methods).
+    pub record_bytes: u64,
     /// `(bytes − zbuffer_bytes) / tagged_pixels`; `None` without tagged pixels.
     pub bytes_above_zbuffer_per_tagged: Option<f64>,
     pub fragments: u64,
@@ -410,6 +412,7 @@ fn row(
         bytes: s.bytes,
         bytes_per_pixel: s.bytes_per_pixel,
         tagged_pixels: s.tagged_pixels,
+        record_bytes: s.record_bytes,
         tagged_fraction: s.tagged_pixels as f64 / pixels as f64,
         zbuffer_bytes: 0,
         bytes_above_zbuffer_per_tagged: None,
@@ -485,6 +488,7 @@ pub const SCALING_CSV_COLUMNS: &[&str] = &[
     "bytes_per_pixel",
     "tagged_pixels",
     "tagged_fraction",
+    "record_bytes",
     "zbuffer_bytes",
     "bytes_above_zbuffer_per_tagged",
     "fragments",
@@ -561,6 +565,7 @@ impl ScalingResult {
                     r.bytes_per_pixel.to_string(),
                     r.tagged_pixels.to_string(),
                     r.tagged_fraction.to_string(),
+                    r.record_bytes.to_string(),
                     r.zbuffer_bytes.to_string(),
                     opt(r.bytes_above_zbuffer_per_tagged),
                     r.fragments.to_string(),

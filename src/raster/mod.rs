@@ -55,6 +55,9 @@ pub struct RenderStats {
     pub bytes: u64,
     /// `bytes / (width · height)`.
     pub bytes_per_pixel: f64,
+    /// Bytes of the record store alone, part of `bytes` (records: per-record state, fragment
+    /// slots and tails) — what follows the tagged pixels.
+    pub record_bytes: u64,
     /// Standard error of a stochastic estimate, where the method makes one (reference).
     pub standard_error: Option<f64>,
     /// Free-form notes, e.g. which way the reference computed the image.

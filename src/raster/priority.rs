@@ -191,7 +191,6 @@ impl PriorityOptions {
         stats.set_bytes(
             image.bytes()
                 + tags.as_ref().map_or(0, Tags::bytes)
-                + bins.iter().map(|b| std::mem::size_of_val(b.as_slice())).sum::<usize>()
                 // The bands' own-pixel bits, one per pixel in all.
                 + scene.pixel_count().div_ceil(8),
             scene.pixel_count(),

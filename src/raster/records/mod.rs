@@ -281,7 +281,8 @@ impl Renderer for RecordsOptions {
 impl RecordsOptions {
     /// [`Renderer::render`] with bands of `band_rows` pixel rows (at least 1): every phase
     /// after tagging runs band by band in parallel. The image and the counters do not depend
-    /// on `band_rows` or on the thread count; `bytes` does, by the bands' polygon lists.
+    /// on `band_rows` or on the thread count; `bytes` does, a little, by the bands' lists of
+    /// polygons that reach tagged pixels.
     pub fn render_banded(&self, scene: &ScreenScene, filter: Filter, band_rows: u32) -> Rendered {
         let band_rows = band_rows.max(1);
         let mut stats = RenderStats::named(self.label());
@@ -350,11 +351,6 @@ impl RecordsOptions {
         });
 
         // Draw: z-buffer samples at untagged pixels, fragments at tagged ones.
-        let ties: Vec<u32> = scene
-            .polygons
-            .par_iter()
-            .map(|p| tie_key(p) as u32)
-            .collect();
         let mut depth = vec![u64::MAX; pixels];
         let mut image = LinearImage::filled(w, h, scene.background);
         let chunk = (band_rows as usize * w as usize).max(1);
@@ -364,7 +360,7 @@ impl RecordsOptions {
                 .zip(image.pixels.par_chunks_mut(chunk))
                 .zip(depth.par_chunks_mut(chunk))
                 .for_each(|((band, color), depth)| {
-                    band.draw_samples(scene, &rank, &ties, color, depth);
+                    band.draw_samples(scene, &rank, color, depth);
                     band.draw_fragments(&shared, &coverage);
                 });
         });
@@ -390,6 +386,7 @@ impl RecordsOptions {
             stats.overflows += band.store.overflows();
         }
         stats.samples = (pixels as u64).saturating_sub(stats.tagged_pixels);
+        stats.record_bytes = bands.iter().map(|b| b.store.bytes() as u64).sum();
         stats.set_bytes(
             std::mem::size_of_val(depth.as_slice())
                 + image.bytes()
@@ -398,7 +395,6 @@ impl RecordsOptions {
                 + bands.iter().map(Band::bytes).sum::<usize>()
                 + setups.iter().map(PolygonSetup::bytes).sum::<usize>()
                 + std::mem::size_of_val(setup_of.as_slice())
-                + std::mem::size_of_val(ties.as_slice())
                 + adjacency_bytes,
             pixels,
         );
@@ -606,7 +602,6 @@ impl Band {
         &self,
         scene: &ScreenScene,
         rank: &PixelRank,
-        ties: &[u32],
         color: &mut [crate::scene::Rgb],
         depth: &mut [u64],
     ) {
@@ -614,7 +609,7 @@ impl Band {
         let lattice = SampleLattice::pixel_centres(scene.width, scene.height);
         for &p in &self.polygons {
             let poly = &scene.polygons[p as usize];
-            let tie = u64::from(ties[p as usize]);
+            let tie = tie_key(poly) as u32 as u64;
             walk(poly, &lattice, |span| {
                 if !self.rows.contains(&span.row) {
                     return;
@@ -753,11 +748,10 @@ impl Band {
         }
     }
 
-    /// Bytes held: the store and the polygon lists.
+    /// Bytes held: the store and the list of polygons filtered here. (The bins of polygons
+    /// by band, which the point sampler uses too, are not counted by either.)
     fn bytes(&self) -> usize {
-        self.store.bytes()
-            + std::mem::size_of_val(self.polygons.as_slice())
-            + std::mem::size_of_val(self.footprint.as_slice())
+        self.store.bytes() + std::mem::size_of_val(self.footprint.as_slice())
     }
 }
 
