@@ -293,8 +293,8 @@ impl RecordsOptions {
         let pixels = scene.pixel_count();
         let geometric = self.resolve == ResolveMode::Geometry;
 
-        let (tags, adjacency_bytes) = stats.time("tag", || {
-            if self.tagging {
+        let (tags, adjacency_bytes, rank) = stats.time("tag", || {
+            let (tags, adjacency_bytes) = if self.tagging {
                 let adjacency = Adjacency::build(scene);
                 (
                     Tags::build(scene, &adjacency, r, &self.tags),
@@ -302,9 +302,10 @@ impl RecordsOptions {
                 )
             } else {
                 (Tags::everything(scene), 0)
-            }
+            };
+            let rank = PixelRank::new(&tags.pixels);
+            (tags, adjacency_bytes, rank)
         });
-        let rank = PixelRank::new(&tags.pixels);
         stats.tagged_pixels = rank.count() as u64;
         let full_mask = masks.full_mask();
 

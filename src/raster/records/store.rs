@@ -56,12 +56,16 @@ pub struct PixelRank {
 impl PixelRank {
     /// Ranks the set bits of a pixel bitmap.
     pub fn new(tags: &BitVec) -> Self {
+        // The raw storage words (Lsb0: pixel k is bit k % B of word k / B), with the dead bits
+        // past the end cleared.
+        const { assert!(usize::BITS == 64, "tag bitmaps are read as 64-bit words") };
         let len = tags.len();
-        let mut words = vec![0u64; len.div_ceil(64)];
-        for (w, chunk) in words.iter_mut().zip(tags.chunks(64)) {
-            for (b, bit) in chunk.iter().by_vals().enumerate() {
-                *w |= u64::from(bit) << b;
-            }
+        let mut words: Vec<u64> = tags.as_raw_slice().iter().map(|&w| w as u64).collect();
+        words.truncate(len.div_ceil(64));
+        if let Some(last) = words.last_mut()
+            && !len.is_multiple_of(64)
+        {
+            *last &= u64::MAX >> (64 - len % 64);
         }
         let mut before = Vec::with_capacity(words.len() + 1);
         let mut acc = 0u32;
