@@ -15,9 +15,10 @@
 
 use bitvec::vec::BitVec;
 use glam::DVec2;
+use rayon::prelude::*;
 
 use super::adjacency::Adjacency;
-use super::{ScreenPolygon, ScreenScene};
+use super::{Facing, ScreenPolygon, ScreenScene};
 
 /// Thresholds for tagging small and thin polygons.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,7 +48,7 @@ impl Default for TagOptions {
 }
 
 /// Edge tags per polygon and the tagged-pixel bitmap.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Tags {
     /// `edge_tags[offsets[p] + e]`: edge `e` of polygon `p` is tagged.
     edge_tags: BitVec,
@@ -85,7 +86,69 @@ pub fn min_width(points: &[DVec2]) -> f64 {
 
 impl Tags {
     /// Tags `scene` for a filter of radius `radius` (pixels).
+    ///
+    /// In parallel where it pays, deterministically: polygons in fixed chunks, tiles one by
+    /// one, the results concatenated in order; the pixels are marked last, in bands of
+    /// words, each band by one task (marking is an OR, so the order does not matter).
     pub fn build(
+        scene: &ScreenScene,
+        adjacency: &Adjacency,
+        radius: f64,
+        options: &TagOptions,
+    ) -> Tags {
+        let offsets = edge_offsets(scene);
+        let shapes: Vec<Shape> = scene
+            .polygons
+            .par_iter()
+            .map_init(Vec::new, |points, poly| Shape::of(poly, options, points))
+            .collect();
+        let parts: Vec<EdgeTags> = shapes
+            .par_chunks(POLYGON_CHUNK)
+            .enumerate()
+            .map(|(c, chunk)| {
+                tag_edges(
+                    scene,
+                    adjacency,
+                    &offsets,
+                    &shapes,
+                    c * POLYGON_CHUNK,
+                    chunk.len(),
+                )
+            })
+            .collect();
+        let mut edge_tags = BitVec::repeat(false, *offsets.last().unwrap() as usize);
+        let small_polygons = shapes.iter().filter(|s| s.small).count();
+        let mut tagged_edges = 0;
+        let mut segments = Vec::new();
+        for part in parts {
+            tagged_edges += part.slots.len();
+            for slot in part.slots {
+                edge_tags.set(slot as usize, true);
+            }
+            segments.extend(part.segments);
+        }
+        let intersection_lines = if options.intersections {
+            let lines = intersection_segments(scene, &shapes);
+            segments.extend_from_slice(&lines);
+            lines.len()
+        } else {
+            0
+        };
+        let mut pixels = BitVec::repeat(false, scene.pixel_count());
+        mark_segments(&mut pixels, scene.width, scene.height, &segments, radius);
+        Tags {
+            edge_tags,
+            offsets,
+            pixels,
+            tagged_edges,
+            small_polygons,
+            intersection_lines,
+        }
+    }
+
+    /// The naive twin of [`Tags::build`], equal to it: polygon by polygon, then every pair of
+    /// polygons sharing a tile, marking pixel by pixel. For tests.
+    pub fn build_naive(
         scene: &ScreenScene,
         adjacency: &Adjacency,
         radius: f64,
@@ -128,7 +191,7 @@ impl Tags {
             }
         }
         let intersection_lines = if options.intersections {
-            mark_intersections(scene, &mut pixels, radius)
+            mark_intersections_naive(scene, &mut pixels, radius)
         } else {
             0
         };
@@ -185,6 +248,182 @@ impl Tags {
     }
 }
 
+/// Polygons per parallel task of [`Tags::build`].
+const POLYGON_CHUNK: usize = 4096;
+
+/// `offsets[p]`: the first edge slot of polygon `p`; `offsets[n]` the total.
+fn edge_offsets(scene: &ScreenScene) -> Vec<u32> {
+    let mut offsets = Vec::with_capacity(scene.polygons.len() + 1);
+    offsets.push(0u32);
+    for p in &scene.polygons {
+        offsets.push(offsets.last().unwrap() + p.vertices.len() as u32);
+    }
+    offsets
+}
+
+/// What the tag phase needs of one polygon, gathered in one pass over the scene.
+struct Shape {
+    /// The polygon's id (its index, by the scene's invariant).
+    id: u32,
+    /// Small or thin: every edge tagged.
+    small: bool,
+    back: bool,
+    /// Bounds `[x0, y0, x1, y1]` and depth range `[z0, z1]`.
+    bounds: [f64; 6],
+}
+
+impl Shape {
+    /// `points` is scratch.
+    fn of(poly: &ScreenPolygon, options: &TagOptions, points: &mut Vec<DVec2>) -> Shape {
+        points.clear();
+        points.extend(poly.points());
+        // `poly.area()` is this signed area, of a fresh copy of the points.
+        let small = super::clip::signed_area(points) < options.small_area
+            || min_width_fast(points) < options.thin_width;
+        // As `poly.bounds()`.
+        let mut lo = DVec2::splat(f64::INFINITY);
+        let mut hi = DVec2::splat(f64::NEG_INFINITY);
+        for &p in points.iter() {
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+        let (z0, z1) = poly
+            .vertices
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v.z), hi.max(v.z))
+            });
+        Shape {
+            id: poly.id,
+            small,
+            back: poly.facing == Facing::Back,
+            bounds: [lo.x, lo.y, hi.x, hi.y, z0, z1],
+        }
+    }
+}
+
+/// [`min_width`] with one division per edge instead of one per vertex and edge: dividing by
+/// the positive length is monotone, so the largest quotient is the quotient of the largest
+/// distance, and the result is the same bits.
+fn min_width_fast(points: &[DVec2]) -> f64 {
+    let n = points.len();
+    let mut best = f64::INFINITY;
+    for i in 0..n {
+        let a = points[i];
+        let d = points[(i + 1) % n] - a;
+        let len = d.length();
+        if len == 0.0 {
+            continue;
+        }
+        let far = points
+            .iter()
+            .map(|&p| d.perp_dot(p - a).abs())
+            .fold(0.0, f64::max);
+        best = best.min(far / len);
+    }
+    best
+}
+
+/// The tagged edges of one chunk of polygons.
+struct EdgeTags {
+    /// Edge slots tagged, in order.
+    slots: Vec<u32>,
+    /// Their segments, in the same order.
+    segments: Vec<(DVec2, DVec2)>,
+}
+
+/// Tags the edges of polygons `first..first + count` (the per-polygon loop of
+/// [`Tags::build_naive`], without marking): only tagged edges touch the polygon itself.
+fn tag_edges(
+    scene: &ScreenScene,
+    adjacency: &Adjacency,
+    offsets: &[u32],
+    shapes: &[Shape],
+    first: usize,
+    count: usize,
+) -> EdgeTags {
+    let mut out = EdgeTags {
+        slots: Vec::new(),
+        segments: Vec::new(),
+    };
+    for p in first..first + count {
+        let shape = &shapes[p];
+        let base = offsets[p];
+        let n = (offsets[p + 1] - base) as usize;
+        let neighbours = adjacency.neighbours(shape.id);
+        for e in 0..n {
+            let tagged = shape.small || {
+                let q = neighbours[e];
+                q == super::adjacency::NO_NEIGHBOUR || shapes[q as usize].back != shape.back
+            };
+            if tagged {
+                let v = &scene.polygons[p].vertices;
+                out.slots.push(base + e as u32);
+                out.segments.push((v[e].pos, v[(e + 1) % n].pos));
+            }
+        }
+    }
+    out
+}
+
+/// Marks the footprint pixels of every segment ([`mark_segment`] for each), a row span at a
+/// time with word operations, in parallel over bands of words of the bitmap.
+fn mark_segments(
+    pixels: &mut BitVec,
+    width: u32,
+    height: u32,
+    segments: &[(DVec2, DVec2)],
+    r: f64,
+) {
+    let w = width as usize;
+    let raw = pixels.as_raw_mut_slice();
+    if w == 0 || raw.is_empty() || segments.is_empty() {
+        return;
+    }
+    let bits = usize::BITS as usize;
+    let rows: Vec<(i64, i64)> = segments
+        .iter()
+        .map(|&(a, b)| footprint_rows(height, a, b, r))
+        .collect();
+    let bands = 4 * rayon::current_num_threads();
+    let band_words = raw.len().div_ceil(bands).max(64);
+    raw.par_chunks_mut(band_words)
+        .enumerate()
+        .for_each(|(k, words)| {
+            let bit0 = k * band_words * bits;
+            let bit1 = bit0 + words.len() * bits;
+            let (row0, row1) = ((bit0 / w) as i64, ((bit1 - 1) / w) as i64);
+            for (&(a, b), &(j0, j1)) in segments.iter().zip(&rows) {
+                for j in j0.max(row0)..=j1.min(row1) {
+                    if let Some((i0, i1)) = footprint_span(width, a, b, r, j) {
+                        let row = j as usize * w;
+                        let start = (row + i0 as usize).max(bit0);
+                        let end = (row + i1 as usize + 1).min(bit1);
+                        fill_bits(words, start.saturating_sub(bit0), end.saturating_sub(bit0));
+                    }
+                }
+            }
+        });
+}
+
+/// Sets bits `start..end` of `words` (least significant bit first, as the bitmap's order).
+fn fill_bits(words: &mut [usize], start: usize, end: usize) {
+    if start >= end {
+        return;
+    }
+    let bits = usize::BITS as usize;
+    let (w0, w1) = (start / bits, (end - 1) / bits);
+    let low = !0usize << (start % bits);
+    let high = !0usize >> (bits - 1 - (end - 1) % bits);
+    if w0 == w1 {
+        words[w0] |= low & high;
+    } else {
+        words[w0] |= low;
+        words[w0 + 1..w1].fill(!0);
+        words[w1] |= high;
+    }
+}
+
 /// Marks every pixel whose footprint `[cx − r, cx + r] × [cy − r, cy + r]` meets the segment
 /// `a–b` (conservatively: the footprint test uses closed intervals, so an edge exactly on the
 /// footprint boundary tags the pixel).
@@ -206,33 +445,48 @@ pub fn segment_footprint_pixels(
     r: f64,
     mut f: impl FnMut(usize),
 ) {
-    let (w, h) = (width as i64, height as i64);
-    // Pixel j's footprint spans y in [j + 0.5 - r, j + 0.5 + r].
-    let j0 = ((a.y.min(b.y) - r - 0.5).ceil() as i64).max(0);
-    let j1 = ((a.y.max(b.y) + r - 0.5).floor() as i64).min(h - 1);
+    let w = width as i64;
+    let (j0, j1) = footprint_rows(height, a, b, r);
     for j in j0..=j1 {
-        let cy = j as f64 + 0.5;
-        // The part of the segment inside the footprint's y-range.
-        let (t0, t1) = segment_y_range(a, b, cy - r, cy + r);
-        if t0 > t1 {
-            continue;
-        }
-        let xa = a.x + (b.x - a.x) * t0;
-        let xb = a.x + (b.x - a.x) * t1;
-        let i0 = ((xa.min(xb) - r - 0.5).ceil() as i64).max(0);
-        let i1 = ((xa.max(xb) + r - 0.5).floor() as i64).min(w - 1);
-        for i in i0..=i1 {
-            f((j * w + i) as usize);
+        if let Some((i0, i1)) = footprint_span(width, a, b, r, j) {
+            for i in i0..=i1 {
+                f((j * w + i) as usize);
+            }
         }
     }
+}
+
+/// The rows `j0..=j1` (within the image) whose footprints' y-range meets the segment `a–b`.
+fn footprint_rows(height: u32, a: DVec2, b: DVec2, r: f64) -> (i64, i64) {
+    // Pixel j's footprint spans y in [j + 0.5 - r, j + 0.5 + r].
+    let j0 = ((a.y.min(b.y) - r - 0.5).ceil() as i64).max(0);
+    let j1 = ((a.y.max(b.y) + r - 0.5).floor() as i64).min(height as i64 - 1);
+    (j0, j1)
+}
+
+/// The pixels `i0..=i1` of row `j` (within the image) whose footprint meets the segment
+/// `a–b`, if any.
+fn footprint_span(width: u32, a: DVec2, b: DVec2, r: f64, j: i64) -> Option<(i64, i64)> {
+    let cy = j as f64 + 0.5;
+    // The part of the segment inside the footprint's y-range.
+    let (t0, t1) = segment_y_range(a, b, cy - r, cy + r);
+    if t0 > t1 {
+        return None;
+    }
+    let xa = a.x + (b.x - a.x) * t0;
+    let xb = a.x + (b.x - a.x) * t1;
+    let i0 = ((xa.min(xb) - r - 0.5).ceil() as i64).max(0);
+    let i1 = ((xa.max(xb) + r - 0.5).floor() as i64).min(width as i64 - 1);
+    (i0 <= i1).then_some((i0, i1))
 }
 
 /// Side of the square screen tiles that bin polygons for the intersection search, pixels.
 const TILE: f64 = 16.0;
 
 /// Tags the pixels along every line where two overlapping polygons' depth planes cross inside
-/// their common region; returns the number of such lines.
-fn mark_intersections(scene: &ScreenScene, pixels: &mut BitVec, radius: f64) -> usize {
+/// their common region; returns the number of such lines. The naive twin of
+/// [`intersection_segments`]: every pair of polygons in each tile.
+fn mark_intersections_naive(scene: &ScreenScene, pixels: &mut BitVec, radius: f64) -> usize {
     let tiles_x = (scene.width as f64 / TILE).ceil().max(1.0) as usize;
     let tiles_y = (scene.height as f64 / TILE).ceil().max(1.0) as usize;
     let bounds: Vec<(DVec2, DVec2)> = scene.polygons.iter().map(|p| p.bounds()).collect();
@@ -279,43 +533,7 @@ fn mark_intersections(scene: &ScreenScene, pixels: &mut BitVec, radius: f64) -> 
                     continue;
                 }
                 let (pi, pj) = (&scene.polygons[i], &scene.polygons[j]);
-                a_pts.clear();
-                a_pts.extend(pi.points());
-                b_pts.clear();
-                b_pts.extend(pj.points());
-                // Screen pairs that cannot overlap (e.g. neighbours across a shared edge)
-                // without clipping.
-                if super::clip::separated(&a_pts, &b_pts, 1e-9) {
-                    continue;
-                }
-                let common = super::clip::intersect(&a_pts, &b_pts);
-                if super::clip::signed_area(&common) <= 1e-12 {
-                    continue;
-                }
-                let diff = super::Plane {
-                    a: pi.depth.a - pj.depth.a,
-                    b: pi.depth.b - pj.depth.b,
-                    c: pi.depth.c - pj.depth.c,
-                };
-                let (mut neg, mut pos) = (false, false);
-                for p in &common {
-                    let d = diff.at(p.x, p.y);
-                    neg |= d < 0.0;
-                    pos |= d > 0.0;
-                }
-                if !(neg && pos) {
-                    continue;
-                }
-                // The crossing line diff = 0, clipped to the common region.
-                let line = super::clip::HalfPlane {
-                    normal: DVec2::new(diff.a, diff.b),
-                    offset: -diff.c,
-                };
-                let on_line: Vec<DVec2> = super::clip::clip_to_half_plane(&common, line)
-                    .into_iter()
-                    .filter(|p| diff.at(p.x, p.y).abs() <= 1e-9 * (1.0 + diff.c.abs()))
-                    .collect();
-                if let (Some(&a), Some(&b)) = (on_line.first(), on_line.last()) {
+                if let Some((a, b)) = crossing(pi, pj, &mut a_pts, &mut b_pts) {
                     mark_segment(pixels, scene.width, scene.height, a, b, radius);
                     lines += 1;
                 }
@@ -323,6 +541,136 @@ fn mark_intersections(scene: &ScreenScene, pixels: &mut BitVec, radius: f64) -> 
         }
     }
     lines
+}
+
+/// The segment of the line where the depth planes of `pi` and `pj` cross inside their common
+/// region, when they overlap with positive area and their depth difference changes sign over
+/// it. `a_pts` and `b_pts` are scratch.
+fn crossing(
+    pi: &ScreenPolygon,
+    pj: &ScreenPolygon,
+    a_pts: &mut Vec<DVec2>,
+    b_pts: &mut Vec<DVec2>,
+) -> Option<(DVec2, DVec2)> {
+    a_pts.clear();
+    a_pts.extend(pi.points());
+    b_pts.clear();
+    b_pts.extend(pj.points());
+    // Screen pairs that cannot overlap (e.g. neighbours across a shared edge) without
+    // clipping.
+    if super::clip::separated(a_pts, b_pts, 1e-9) {
+        return None;
+    }
+    let common = super::clip::intersect(a_pts, b_pts);
+    if super::clip::signed_area(&common) <= 1e-12 {
+        return None;
+    }
+    let diff = super::Plane {
+        a: pi.depth.a - pj.depth.a,
+        b: pi.depth.b - pj.depth.b,
+        c: pi.depth.c - pj.depth.c,
+    };
+    let (mut neg, mut pos) = (false, false);
+    for p in &common {
+        let d = diff.at(p.x, p.y);
+        neg |= d < 0.0;
+        pos |= d > 0.0;
+    }
+    if !(neg && pos) {
+        return None;
+    }
+    // The crossing line diff = 0, clipped to the common region.
+    let line = super::clip::HalfPlane {
+        normal: DVec2::new(diff.a, diff.b),
+        offset: -diff.c,
+    };
+    let on_line: Vec<DVec2> = super::clip::clip_to_half_plane(&common, line)
+        .into_iter()
+        .filter(|p| diff.at(p.x, p.y).abs() <= 1e-9 * (1.0 + diff.c.abs()))
+        .collect();
+    Some((*on_line.first()?, *on_line.last()?))
+}
+
+/// The crossing segments ([`crossing`]) of every pair of polygons whose boxes overlap with
+/// positive area and whose depth ranges meet, in no particular order but deterministically.
+///
+/// Polygons are binned by screen tile (counting sort into one array); each tile, in
+/// parallel, sorts its polygons by their boxes' left side and sweeps, so only pairs whose
+/// boxes overlap in `x` are looked at. A pair is taken in the tile holding the least corner
+/// of the two boxes' intersection only, as in [`mark_intersections_naive`].
+fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, DVec2)> {
+    let tiles_x = (scene.width as f64 / TILE).ceil().max(1.0) as usize;
+    let tiles_y = (scene.height as f64 / TILE).ceil().max(1.0) as usize;
+    let boxes: Vec<[f64; 6]> = shapes.iter().map(|s| s.bounds).collect();
+    let tile_of = |v: f64, n: usize| ((v / TILE).floor().max(0.0) as usize).min(n - 1);
+    let (w, h) = (scene.width as f64, scene.height as f64);
+    let tiles_of = |b: &[f64; 6]| {
+        let visible = !(b[2] < 0.0 || b[3] < 0.0 || b[0] > w || b[1] > h);
+        let (x0, x1) = (tile_of(b[0], tiles_x), tile_of(b[2], tiles_x));
+        let (y0, y1) = (tile_of(b[1], tiles_y), tile_of(b[3], tiles_y));
+        visible
+            .then(move || (y0..=y1).flat_map(move |ty| (x0..=x1).map(move |tx| ty * tiles_x + tx)))
+            .into_iter()
+            .flatten()
+    };
+    let mut start = vec![0u32; tiles_x * tiles_y + 1];
+    for b in &boxes {
+        for t in tiles_of(b) {
+            start[t + 1] += 1;
+        }
+    }
+    for t in 0..tiles_x * tiles_y {
+        start[t + 1] += start[t];
+    }
+    let mut fill = start.clone();
+    let mut binned = vec![0u32; start[tiles_x * tiles_y] as usize];
+    for (k, b) in boxes.iter().enumerate() {
+        for t in tiles_of(b) {
+            binned[fill[t] as usize] = k as u32;
+            fill[t] += 1;
+        }
+    }
+    let found: Vec<Vec<(DVec2, DVec2)>> = (0..tiles_x * tiles_y)
+        .into_par_iter()
+        .map_init(
+            || (Vec::new(), Vec::new(), Vec::new()),
+            |(order, a_pts, b_pts), t| {
+                let (tx, ty) = (t % tiles_x, t / tiles_x);
+                let bin = &binned[start[t] as usize..start[t + 1] as usize];
+                let mut out = Vec::new();
+                order.clear();
+                order.extend(bin.iter().map(|&k| (boxes[k as usize][0], k)));
+                order.sort_unstable_by(|x: &(f64, u32), y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+                for (n, &(_, i)) in order.iter().enumerate() {
+                    let bi = &boxes[i as usize];
+                    for &(lo_x, j) in &order[n + 1..] {
+                        if lo_x >= bi[2] {
+                            break;
+                        }
+                        let bj = &boxes[j as usize];
+                        // The naive twin's tests, in its order of the pair.
+                        let (bi, bj, i, j) = if i < j {
+                            (bi, bj, i, j)
+                        } else {
+                            (bj, bi, j, i)
+                        };
+                        let lo = DVec2::new(bi[0], bi[1]).max(DVec2::new(bj[0], bj[1]));
+                        let hi = DVec2::new(bi[2], bi[3]).min(DVec2::new(bj[2], bj[3]));
+                        if lo.x >= hi.x || lo.y >= hi.y || bi[5] < bj[4] || bj[5] < bi[4] {
+                            continue;
+                        }
+                        if tile_of(lo.x, tiles_x) != tx || tile_of(lo.y, tiles_y) != ty {
+                            continue;
+                        }
+                        let (pi, pj) = (&scene.polygons[i as usize], &scene.polygons[j as usize]);
+                        out.extend(crossing(pi, pj, a_pts, b_pts));
+                    }
+                }
+                out
+            },
+        )
+        .collect();
+    found.concat()
 }
 
 /// The parameter range `[t0, t1]` of `a + t(b − a)`, `t ∈ [0, 1]`, with `y0 ≤ y ≤ y1`.
