@@ -199,11 +199,11 @@ fn union(parent: &mut [u32], a: u32, b: u32) {
 const NONE: u32 = u32::MAX;
 
 /// The first vertex of one key with one value: the weld compares values among these only.
-struct Rep {
+struct Rep<'a> {
     vertex: u32,
     /// The next representative of the same key (another value), or [`NONE`].
     next: u32,
-    bits: [u64; 5],
+    value: &'a ScreenVertex,
 }
 
 /// Welds exact duplicates: returns the [`edge_offsets`], a class id per vertex, polygon by
@@ -217,7 +217,8 @@ struct Rep {
 /// found among the representatives only ([`join_values`]): every vertex is joined to a
 /// representative of its value by its key, so that reaches every pair of equal values.
 fn weld(scene: &ScreenScene) -> (Vec<u32>, Vec<u32>, usize) {
-    let mut parent = Vec::new();
+    // At least three vertices a polygon.
+    let mut parent = Vec::with_capacity(3 * scene.polygons.len());
     let mut reps = Vec::new();
     let mut offsets = Vec::with_capacity(scene.polygons.len() + 1);
     if !join_keys_by_table(scene, &mut offsets, &mut parent, &mut reps) {
@@ -226,21 +227,21 @@ fn weld(scene: &ScreenScene) -> (Vec<u32>, Vec<u32>, usize) {
         parent = vec![0; offsets[scene.polygons.len()] as usize];
         join_keys_by_sort(scene, &mut parent, &mut reps);
     }
-    let total = parent.len();
     join_values(&mut parent, &reps);
-    // Number the roots (each its class's least vertex) in vertex order.
-    let mut classes = vec![0u32; total];
+    // Number the roots (each its class's least vertex) in vertex order, in place: every
+    // vertex's parent is at most the vertex, so when vertex `i` comes, `parent[i]` is `i` (a
+    // new class) or an earlier vertex, whose entry already holds its class.
     let mut next = 0u32;
-    for i in 0..total {
-        let root = find(&mut parent, i as u32) as usize;
-        classes[i] = if root == i {
+    for i in 0..parent.len() {
+        let up = parent[i];
+        parent[i] = if up == i as u32 {
             next += 1;
             next - 1
         } else {
-            classes[root]
+            parent[up as usize]
         };
     }
-    (offsets, classes, next as usize)
+    (offsets, parent, next as usize)
 }
 
 /// Equal value bits, without a call to `memcmp`.
@@ -252,11 +253,11 @@ fn same_bits(a: &[u64; 5], b: &[u64; 5]) -> bool {
 /// order that also pushes their [`edge_offsets`] (and `parent`): the keys of a projected
 /// scene are mesh vertex indices and a few fresh ones, dense from 0. Gives up (returns
 /// false) at a key beyond 12 per polygon (4 per vertex at least), plus 64.
-fn join_keys_by_table(
-    scene: &ScreenScene,
+fn join_keys_by_table<'a>(
+    scene: &'a ScreenScene,
     offsets: &mut Vec<u32>,
     parent: &mut Vec<u32>,
-    reps: &mut Vec<Rep>,
+    reps: &mut Vec<Rep<'a>>,
 ) -> bool {
     // The first representative of each key.
     let mut head: Vec<u32> = Vec::new();
@@ -277,7 +278,7 @@ fn join_keys_by_table(
             let fresh = Rep {
                 vertex: i,
                 next: NONE,
-                bits: b,
+                value: v,
             };
             if r == NONE {
                 head[key] = reps.len() as u32;
@@ -289,7 +290,7 @@ fn join_keys_by_table(
             parent.push(reps[r as usize].vertex);
             loop {
                 let rep = &reps[r as usize];
-                if same_bits(&rep.bits, &b) {
+                if same_bits(&bits(rep.value), &b) {
                     break;
                 }
                 if rep.next == NONE {
@@ -307,7 +308,7 @@ fn join_keys_by_table(
 
 /// Joins equal keys by sorting `(key, vertex)` pairs: each run of one key joins its first
 /// vertex, and the first vertex of each distinct value in the run is a representative.
-fn join_keys_by_sort(scene: &ScreenScene, parent: &mut [u32], reps: &mut Vec<Rep>) {
+fn join_keys_by_sort<'a>(scene: &'a ScreenScene, parent: &mut [u32], reps: &mut Vec<Rep<'a>>) {
     let vertices: Vec<&ScreenVertex> = scene.polygons.iter().flat_map(|p| &p.vertices).collect();
     debug_assert_eq!(vertices.len(), parent.len());
     let mut pairs: Vec<u64> = vertices
@@ -323,11 +324,11 @@ fn join_keys_by_sort(scene: &ScreenScene, parent: &mut [u32], reps: &mut Vec<Rep
             let i = x as u32;
             parent[i as usize] = first;
             let b = bits(vertices[i as usize]);
-            if !reps[from..].iter().any(|r| same_bits(&r.bits, &b)) {
+            if !reps[from..].iter().any(|r| same_bits(&bits(r.value), &b)) {
                 reps.push(Rep {
                     vertex: i,
                     next: NONE,
-                    bits: b,
+                    value: vertices[i as usize],
                 });
             }
         }
@@ -343,7 +344,7 @@ fn join_values(parent: &mut [u32], reps: &[Rep]) {
     let mut pairs: Vec<u64> = reps
         .iter()
         .enumerate()
-        .map(|(k, r)| ((fingerprint(&r.bits) >> (64 - wide)) << 32) | k as u64)
+        .map(|(k, r)| ((fingerprint(&bits(r.value)) >> (64 - wide)) << 32) | k as u64)
         .collect();
     radix_sort_high(&mut pairs, &mut Vec::new());
     let mut firsts: Vec<&Rep> = Vec::new();
@@ -354,7 +355,8 @@ fn join_values(parent: &mut [u32], reps: &[Rep]) {
         firsts.clear();
         for &x in run {
             let rep = &reps[x as u32 as usize];
-            match firsts.iter().find(|f| same_bits(&f.bits, &rep.bits)) {
+            let b = bits(rep.value);
+            match firsts.iter().find(|f| same_bits(&bits(f.value), &b)) {
                 Some(f) => union(parent, f.vertex, rep.vertex),
                 None => firsts.push(rep),
             }
@@ -368,12 +370,14 @@ impl Adjacency {
     /// edges shared by three or more polygons, or by two polygons running the same direction,
     /// are left without one. Edges are matched by sorting, not hashing.
     pub fn build(scene: &ScreenScene) -> Self {
-        let (offsets, class, welded_vertices) = weld(scene);
-        let mut neighbours = vec![NO_NEIGHBOUR; class.len()];
-        // Bucket every non-degenerate edge by its lower vertex (a counting sort): an edge
-        // `(upper, slot, polygon, forward?)` lands in bucket `lower`, buckets in vertex order.
-        let mut start = vec![0u32; welded_vertices + 1];
-        let each_edge = |f: &mut dyn FnMut(u32, u32, u32, u32, bool)| {
+        let (offsets, mut class, welded_vertices) = weld(scene);
+        let slots = class.len();
+        assert!(slots < 1 << 31, "too many polygon vertices");
+        // Bucket every non-degenerate edge by its lower vertex (a counting sort, filling each
+        // bucket from its end): an edge `(upper, slot | forward << 31)` lands in bucket
+        // `lower`, buckets in vertex order.
+        const FORWARD: u32 = 1 << 31;
+        let each_edge = |class: &[u32], f: &mut dyn FnMut(u32, u32, u32)| {
             for p in 0..scene.polygons.len() {
                 let base = offsets[p] as usize;
                 let n = offsets[p + 1] as usize - base;
@@ -381,36 +385,45 @@ impl Adjacency {
                     let a = class[base + e];
                     let b = class[base + (e + 1) % n];
                     if a != b {
-                        f(a.min(b), a.max(b), (base + e) as u32, p as u32, a < b);
+                        let forward = if a < b { FORWARD } else { 0 };
+                        f(a.min(b), a.max(b), (base + e) as u32 | forward);
                     }
                 }
             }
         };
-        each_edge(&mut |lower, _, _, _, _| start[lower as usize + 1] += 1);
+        let mut end = vec![0u32; welded_vertices + 1];
+        each_edge(&class, &mut |lower, _, _| end[lower as usize] += 1);
         for v in 0..welded_vertices {
-            start[v + 1] += start[v];
+            end[v + 1] += end[v];
         }
-        let mut fill = start.clone();
-        let mut bucketed = vec![(0u32, 0u32, 0u32, false); start[welded_vertices] as usize];
-        each_edge(&mut |lower, upper, slot, poly, forward| {
-            let at = &mut fill[lower as usize];
-            bucketed[*at as usize] = (upper, slot, poly, forward);
-            *at += 1;
+        let mut bucketed = vec![(0u32, 0u32); end[welded_vertices] as usize];
+        each_edge(&class, &mut |lower, upper, slot| {
+            let at = &mut end[lower as usize];
+            *at -= 1;
+            bucketed[*at as usize] = (upper, slot);
         });
+        // `end[v]` is now where bucket `v` starts. The classes are done with: their buffer
+        // now maps each slot to its polygon.
+        for p in 0..scene.polygons.len() {
+            class[offsets[p] as usize..offsets[p + 1] as usize].fill(p as u32);
+        }
+        let polygon = class;
         // Within a bucket, a run of exactly two edges to the same upper vertex running in
         // opposite directions is a manifold edge.
+        let mut neighbours = vec![NO_NEIGHBOUR; slots];
         for v in 0..welded_vertices {
-            let bucket = &mut bucketed[start[v] as usize..start[v + 1] as usize];
+            let bucket = &mut bucketed[end[v] as usize..end[v + 1] as usize];
             if bucket.len() < 2 {
                 continue;
             }
-            bucket.sort_unstable_by_key(|e| (e.0, e.1));
+            bucket.sort_unstable();
             for run in bucket.chunk_by(|x, y| x.0 == y.0) {
-                if let [e0, e1] = run
-                    && e0.3 != e1.3
+                if let [(_, s0), (_, s1)] = *run
+                    && (s0 ^ s1) & FORWARD != 0
                 {
-                    neighbours[e0.1 as usize] = e1.2;
-                    neighbours[e1.1 as usize] = e0.2;
+                    let (s0, s1) = ((s0 & !FORWARD) as usize, (s1 & !FORWARD) as usize);
+                    neighbours[s0] = polygon[s1];
+                    neighbours[s1] = polygon[s0];
                 }
             }
         }

@@ -459,8 +459,8 @@ pub fn segment_footprint_pixels(
 /// The rows `j0..=j1` (within the image) whose footprints' y-range meets the segment `a–b`.
 fn footprint_rows(height: u32, a: DVec2, b: DVec2, r: f64) -> (i64, i64) {
     // Pixel j's footprint spans y in [j + 0.5 - r, j + 0.5 + r].
-    let j0 = ((a.y.min(b.y) - r - 0.5).ceil() as i64).max(0);
-    let j1 = ((a.y.max(b.y) + r - 0.5).floor() as i64).min(height as i64 - 1);
+    let j0 = ceil_i64(a.y.min(b.y) - r - 0.5).max(0);
+    let j1 = floor_i64(a.y.max(b.y) + r - 0.5).min(height as i64 - 1);
     (j0, j1)
 }
 
@@ -475,9 +475,33 @@ fn footprint_span(width: u32, a: DVec2, b: DVec2, r: f64, j: i64) -> Option<(i64
     }
     let xa = a.x + (b.x - a.x) * t0;
     let xb = a.x + (b.x - a.x) * t1;
-    let i0 = ((xa.min(xb) - r - 0.5).ceil() as i64).max(0);
-    let i1 = ((xa.max(xb) + r - 0.5).floor() as i64).min(width as i64 - 1);
+    let i0 = ceil_i64(xa.min(xb) - r - 0.5).max(0);
+    let i1 = floor_i64(xa.max(xb) + r - 0.5).min(width as i64 - 1);
     (i0 <= i1).then_some((i0, i1))
+}
+
+/// `x.floor() as i64` for every `x` (NaN and the infinities included) without a call to
+/// libm's `floor`, which the baseline x86-64 target (no SSE4.1 `roundsd`) makes.
+#[inline]
+fn floor_i64(x: f64) -> i64 {
+    // Truncation is exact, and saturates as the cast of the floor does.
+    let t = x as i64;
+    if (t as f64) > x {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
+}
+
+/// `x.ceil() as i64` for every `x`, as [`floor_i64`].
+#[inline]
+fn ceil_i64(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) < x {
+        t.saturating_add(1)
+    } else {
+        t
+    }
 }
 
 /// Side of the square screen tiles that bin polygons for the intersection search, pixels.
@@ -601,8 +625,8 @@ fn crossing(
 fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, DVec2)> {
     let tiles_x = (scene.width as f64 / TILE).ceil().max(1.0) as usize;
     let tiles_y = (scene.height as f64 / TILE).ceil().max(1.0) as usize;
-    let boxes: Vec<[f64; 6]> = shapes.iter().map(|s| s.bounds).collect();
-    let tile_of = |v: f64, n: usize| ((v / TILE).floor().max(0.0) as usize).min(n - 1);
+    // As `((v / TILE).floor().max(0.0) as usize).min(n - 1)`.
+    let tile_of = |v: f64, n: usize| (floor_i64(v / TILE).max(0) as usize).min(n - 1);
     let (w, h) = (scene.width as f64, scene.height as f64);
     let tiles_of = |b: &[f64; 6]| {
         let visible = !(b[2] < 0.0 || b[3] < 0.0 || b[0] > w || b[1] > h);
@@ -613,24 +637,25 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, D
             .into_iter()
             .flatten()
     };
-    let mut start = vec![0u32; tiles_x * tiles_y + 1];
-    for b in &boxes {
-        for t in tiles_of(b) {
+    let tiles = tiles_x * tiles_y;
+    let mut start = vec![0u32; tiles + 1];
+    for s in shapes {
+        for t in tiles_of(&s.bounds) {
             start[t + 1] += 1;
         }
     }
-    for t in 0..tiles_x * tiles_y {
+    for t in 0..tiles {
         start[t + 1] += start[t];
     }
     let mut fill = start.clone();
-    let mut binned = vec![0u32; start[tiles_x * tiles_y] as usize];
-    for (k, b) in boxes.iter().enumerate() {
-        for t in tiles_of(b) {
+    let mut binned = vec![0u32; start[tiles] as usize];
+    for (k, s) in shapes.iter().enumerate() {
+        for t in tiles_of(&s.bounds) {
             binned[fill[t] as usize] = k as u32;
             fill[t] += 1;
         }
     }
-    let found: Vec<Vec<(DVec2, DVec2)>> = (0..tiles_x * tiles_y)
+    let found: Vec<Vec<(DVec2, DVec2)>> = (0..tiles)
         .into_par_iter()
         .map_init(
             || (Vec::new(), Vec::new(), Vec::new()),
@@ -639,16 +664,20 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, D
                 let bin = &binned[start[t] as usize..start[t + 1] as usize];
                 let mut out = Vec::new();
                 order.clear();
-                order.extend(bin.iter().map(|&k| (boxes[k as usize][0], k)));
-                order.sort_unstable_by(|x: &(f64, u32), y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-                for (n, &(_, i)) in order.iter().enumerate() {
-                    let bi = &boxes[i as usize];
-                    for &(lo_x, j) in &order[n + 1..] {
-                        if lo_x >= bi[2] {
+                order.extend(bin.iter().map(|&k| (shapes[k as usize].bounds, k)));
+                order.sort_unstable_by(|x: &([f64; 6], u32), y| {
+                    x.0[0].total_cmp(&y.0[0]).then(x.1.cmp(&y.1))
+                });
+                for (n, (bi, i)) in order.iter().enumerate() {
+                    for (bj, j) in &order[n + 1..] {
+                        if bj[0] >= bi[2] {
                             break;
                         }
-                        let bj = &boxes[j as usize];
-                        // The naive twin's tests, in its order of the pair.
+                        // The naive twin's tests (depth first: cheapest to fail), in its
+                        // order of the pair.
+                        if bi[5] < bj[4] || bj[5] < bi[4] {
+                            continue;
+                        }
                         let (bi, bj, i, j) = if i < j {
                             (bi, bj, i, j)
                         } else {
@@ -656,13 +685,13 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, D
                         };
                         let lo = DVec2::new(bi[0], bi[1]).max(DVec2::new(bj[0], bj[1]));
                         let hi = DVec2::new(bi[2], bi[3]).min(DVec2::new(bj[2], bj[3]));
-                        if lo.x >= hi.x || lo.y >= hi.y || bi[5] < bj[4] || bj[5] < bi[4] {
+                        if lo.x >= hi.x || lo.y >= hi.y {
                             continue;
                         }
                         if tile_of(lo.x, tiles_x) != tx || tile_of(lo.y, tiles_y) != ty {
                             continue;
                         }
-                        let (pi, pj) = (&scene.polygons[i as usize], &scene.polygons[j as usize]);
+                        let (pi, pj) = (&scene.polygons[*i as usize], &scene.polygons[*j as usize]);
                         out.extend(crossing(pi, pj, a_pts, b_pts));
                     }
                 }
@@ -759,6 +788,52 @@ mod tests {
             ..TagOptions::DEFAULT
         };
         assert!(!Tags::build(&s, &adj, 0.5, &off).pixels[16 * 32 + 16]);
+    }
+
+    #[test]
+    fn integer_floor_and_ceil_equal_the_casts_of_floor_and_ceil() {
+        let special = [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            1e20,
+            -1e20,
+            9.223372036854775807e18,
+            -9.223372036854775808e18,
+            4503599627370495.5,
+            -4503599627370495.5,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for x in special {
+            assert_eq!(floor_i64(x), x.floor() as i64, "{x}");
+            assert_eq!(ceil_i64(x), x.ceil() as i64, "{x}");
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn integer_floor_and_ceil_on_ranges(x in -1e7f64..1e7, k in 0i32..60) {
+            let x = x * 2f64.powi(k - 30);
+            proptest::prop_assert_eq!(floor_i64(x), x.floor() as i64);
+            proptest::prop_assert_eq!(ceil_i64(x), x.ceil() as i64);
+        }
+
+        #[test]
+        fn fast_min_width_equals_min_width(
+            pts in proptest::collection::vec((-50.0f64..50.0, -50.0f64..50.0), 3..7),
+            scale in -6i32..6,
+        ) {
+            let s = 2f64.powi(scale);
+            let points: Vec<DVec2> = pts.iter().map(|&(x, y)| DVec2::new(x, y) * s).collect();
+            proptest::prop_assert_eq!(min_width_fast(&points).to_bits(), min_width(&points).to_bits());
+        }
     }
 
     #[test]
