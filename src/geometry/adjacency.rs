@@ -8,14 +8,18 @@
 //! colour shade to different colours and stay apart, so creases and colour boundaries have
 //! no neighbour — exactly the property the paper uses to find them.
 //!
-//! [`Adjacency::build`] welds without hashing into tables: it sorts `(key, vertex)` and
-//! `(value fingerprint, vertex)` pairs packed in `u64` with an LSD radix sort on the high
-//! word (stable, so each run lists its vertices in order), joins each run with a union-find
-//! whose roots are the least vertex of their class, and numbers the classes in order of
-//! their least vertex. Edges are then bucketed by their lower welded vertex with a counting
-//! sort and matched within each (small) bucket. On `mesh-field` (200k triangles) this took
-//! the adjacency from about 300 ms to about 10 ms. [`Adjacency::build_naive`] is the plain
-//! twin (hash maps, one sort of all edges) that the tests hold it to: the two are equal.
+//! [`Adjacency::build`] welds without hash maps, in one pass over the vertices: the keys of a
+//! projected scene are dense mesh vertex indices, so a table indexed by the key finds each
+//! key's first vertex (scenes with sparse keys sort packed `(key, vertex)` pairs with an LSD
+//! radix sort instead). Values are compared only among the first vertex of each (key, value),
+//! sorted by a fingerprint of the value. A union-find whose roots are the least vertex of
+//! their class joins the two relations, and the classes are numbered in order of their least
+//! vertex in place. Edges are then bucketed by their lower welded vertex with a counting sort
+//! and matched within each (small) bucket, reading only the vertex offsets, never the
+//! polygons. The cost is the one pass over the scene's vertex memory and the pages of the
+//! new arrays: on `mesh-field` (200k triangles, 600k vertex slots) about 25 ms against
+//! 270 ms for [`Adjacency::build_naive`], the plain twin (hash maps, one sort of all edge
+//! tuples) that the tests hold it to: the two are equal.
 
 use std::collections::HashMap as StdHashMap;
 use std::hash::{BuildHasherDefault, Hasher};

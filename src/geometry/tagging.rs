@@ -12,6 +12,18 @@
 //! polygons cross. Tagging finds those lines too (pairs of overlapping polygons, binned by
 //! screen tile, whose depth difference changes sign over their overlap) and tags the pixels
 //! along them, so that the records resolve them per sub-sample.
+//!
+//! [`Tags::build`] is the fast path, equal bit for bit to [`Tags::build_naive`] (the plain
+//! loops, kept as the twin the tests hold it to): one parallel pass over the polygons gathers
+//! what tagging needs of each (a `Shape`: small or thin, facing, bounds and depth range), so
+//! that edge tagging touches a polygon again only for a tagged edge; the interpenetration
+//! search bins polygons with a counting sort and sweeps each tile's polygons sorted by their
+//! left side, testing depth ranges first; pixels are marked a row span at a time with word
+//! operations, in parallel bands of the bitmap. Everything is combined in a fixed order, and
+//! marking is an OR, so the result does not depend on the number of threads. Floors and
+//! ceilings are taken with integer casts (`floor_i64`): the baseline x86-64 target calls
+//! libm for `f64::floor`. On `mesh-field` the whole tag phase went from about 315 ms to
+//! about 85 ms on one thread (55 ms on two), on `layers-20k` from 75 ms to 45 ms (21 ms).
 
 use bitvec::vec::BitVec;
 use glam::DVec2;
@@ -801,8 +813,9 @@ mod tests {
             -1.0,
             1e20,
             -1e20,
-            9.223372036854775807e18,
-            -9.223372036854775808e18,
+            2f64.powi(63),
+            -2f64.powi(63),
+            2f64.powi(63) - 1024.0,
             4503599627370495.5,
             -4503599627370495.5,
             f64::MIN_POSITIVE,
