@@ -6,7 +6,8 @@
 //!
 //! Stages of records (`records-stages/<scene>/<phase>`) are timed from the
 //! [`RenderStats::phases`](prefilter::raster::RenderStats) of each render (criterion's
-//! `iter_custom`): tag, cull, count, draw and resolve, on `mesh-field`, `layers-20k` and the
+//! `iter_custom`): tag+samples (tagging and the z-buffer pass, concurrently), cull, count,
+//! draw (fragments) and resolve, on `mesh-field`, `layers-20k` and the
 //! Crow pattern at 1024².
 //!
 //! Kept short so that `cargo bench` ends in a few minutes on 2 cores: 10 samples of one
@@ -35,7 +36,7 @@ const SCENES: [(&str, u32, u32, bool); 4] = [
 const METHODS: [&str; 5] = ["point", "supersample/4", "records", "scanline", "priority"];
 
 /// Phases of the records method.
-const RECORD_PHASES: [&str; 5] = ["tag", "cull", "count", "draw", "resolve"];
+const RECORD_PHASES: [&str; 5] = ["tag+samples", "cull", "count", "draw", "resolve"];
 
 fn screen(name: &str, w: u32, h: u32) -> ScreenScene {
     let p = patterns::find(name).expect("built-in scene");

@@ -125,7 +125,7 @@ fn stats_json_lists_the_phases() {
             p["name"].as_str().unwrap()
         })
         .collect();
-    assert_eq!(phases, ["tag", "cull", "count", "draw", "resolve"]);
+    assert_eq!(phases, ["tag+samples", "cull", "count", "draw", "resolve"]);
     assert!(json["tagged_pixels"].as_u64().unwrap() > 0, "{json}");
     assert!(json["fragments"].as_u64().unwrap() > 0, "{json}");
     assert!(json["bytes"].as_u64().unwrap() > 0, "{json}");

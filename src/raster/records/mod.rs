@@ -3,15 +3,19 @@
 //! warns about, "where a surface appears behind a previously rendered edge, the intensity of
 //! the edge and the extent of its contribution to the sample must be recorded".
 //!
-//! Phases (each timed in [`RenderStats`]):
-//! 1. **tag** — the adjacent-polygon list and edge/pixel tags (`geometry::tagging`);
+//! Phases (each timed in [`RenderStats`]; every phase after the first runs band by band in
+//! parallel):
+//! 1. **tag+samples** — the adjacent-polygon list and edge/pixel tags (`geometry::tagging`),
+//!    and at the same time (the two are independent) Crow's conventional tiler into the
+//!    z-buffer at every pixel centre; the resolve overwrites the tagged pixels;
 //! 2. **cull** — for every tagged pixel, the least far depth of a polygon that covers its whole
 //!    footprint (the interior run of Crow's filtering tiler);
 //! 3. **count** — visible candidate fragments per record, so that every record gets exactly
 //!    `min(count, K)` slots: memory follows the scene;
-//! 4. **draw** — each polygon once: Crow's conventional tiler for its untagged centre samples
-//!    (depth test into the z-buffer), the filtering tiler (Fig. 12) for its tagged footprint
-//!    pixels, each of which gets a [`Fragment`] (depth, colour, `F`, sub-sample mask);
+//! 4. **draw** — the filtering tiler (Fig. 12) over each polygon whose footprint meets a tagged
+//!    pixel: every tagged pixel it reaches and does not cull gets a [`Fragment`] (depth,
+//!    colour, `F`; masks and regions are recomputed from the polygon when needed, see
+//!    [`store`]);
 //! 5. **resolve** — per record, front to back: by sub-sample masks ([`resolve`]) or, with
 //!    [`ResolveMode::Geometry`], exactly by clipping the fragments' kept edges against each
 //!    other ([`geometry`]), with the mask resolve as the bounded fallback.
@@ -293,18 +297,56 @@ impl RecordsOptions {
         let pixels = scene.pixel_count();
         let geometric = self.resolve == ResolveMode::Geometry;
 
-        let (tags, adjacency_bytes, rank) = stats.time("tag", || {
-            let (tags, adjacency_bytes) = if self.tagging {
-                let adjacency = Adjacency::build(scene);
-                (
-                    Tags::build(scene, &adjacency, r, &self.tags),
-                    adjacency.bytes(),
-                )
-            } else {
-                (Tags::everything(scene), 0)
-            };
-            let rank = PixelRank::new(&tags.pixels);
-            (tags, adjacency_bytes, rank)
+        // Tag and, at the same time, the z-buffer pass: Crow's conventional tiler at every
+        // pixel centre. The two are independent — the z-buffer does not read the tags, and the
+        // resolve overwrites every tagged pixel — so they run concurrently.
+        let mut depth = vec![u64::MAX; pixels];
+        let mut image = LinearImage::filled(w, h, scene.background);
+        let chunk = (band_rows as usize * w as usize).max(1);
+        let (tags, adjacency_bytes, rank, footprints) = stats.time("tag+samples", || {
+            let bins = bin_by_band(scene, band_rows, r + 1.0);
+            let (tagged, ()) = rayon::join(
+                || {
+                    let (tags, adjacency_bytes) = if self.tagging {
+                        let adjacency = Adjacency::build(scene);
+                        (
+                            Tags::build(scene, &adjacency, r, &self.tags),
+                            adjacency.bytes(),
+                        )
+                    } else {
+                        (Tags::everything(scene), 0)
+                    };
+                    let rank = PixelRank::new(&tags.pixels);
+                    // Which polygons of each band reach its tagged pixels.
+                    let footprints: Vec<Vec<u32>> = bins
+                        .par_iter()
+                        .enumerate()
+                        .map(|(b, polygons)| {
+                            footprint_polygons(
+                                scene,
+                                &rank,
+                                band_range(b, band_rows, h),
+                                polygons,
+                                r,
+                            )
+                        })
+                        .collect();
+                    (tags, adjacency_bytes, rank, footprints)
+                },
+                || {
+                    image
+                        .pixels
+                        .par_chunks_mut(chunk)
+                        .zip(depth.par_chunks_mut(chunk))
+                        .zip(bins.par_iter())
+                        .enumerate()
+                        .for_each(|(b, ((color, depth), polygons))| {
+                            let rows = band_range(b, band_rows, h);
+                            draw_samples(scene, rows, polygons, color, depth);
+                        });
+                },
+            );
+            tagged
         });
         stats.tagged_pixels = rank.count() as u64;
         let full_mask = masks.full_mask();
@@ -312,12 +354,12 @@ impl RecordsOptions {
         // Cull: which polygons' footprints meet tagged pixels of each band, then the least
         // far depth of a polygon covering the whole footprint of each tagged pixel.
         let (mut bands, setups, setup_of) = stats.time("cull", || {
-            let mut bands: Vec<Band> = bin_by_band(scene, band_rows, r + 1.0)
-                .into_par_iter()
+            let mut bands: Vec<Band> = footprints
+                .into_iter()
                 .enumerate()
-                .map(|(b, polygons)| {
+                .map(|(b, footprint)| {
                     let rows = band_range(b, band_rows, h);
-                    Band::new(scene, &rank, rows, polygons, r, masks.words())
+                    Band::new(scene, &rank, rows, footprint, masks.words())
                 })
                 .collect();
             let mut setup_of = vec![NO_SETUP; scene.polygons.len()];
@@ -351,19 +393,11 @@ impl RecordsOptions {
                 .for_each(|band| band.count(&shared, self.k));
         });
 
-        // Draw: z-buffer samples at untagged pixels, fragments at tagged ones.
-        let mut depth = vec![u64::MAX; pixels];
-        let mut image = LinearImage::filled(w, h, scene.background);
-        let chunk = (band_rows as usize * w as usize).max(1);
+        // Draw: fragments at the tagged pixels.
         stats.time("draw", || {
             bands
                 .par_iter_mut()
-                .zip(image.pixels.par_chunks_mut(chunk))
-                .zip(depth.par_chunks_mut(chunk))
-                .for_each(|((band, color), depth)| {
-                    band.draw_samples(scene, &rank, color, depth);
-                    band.draw_fragments(&shared, &coverage);
-                });
+                .for_each(|band| band.draw_fragments(&shared, &coverage));
         });
 
         // Resolve.
@@ -486,7 +520,8 @@ struct Resolve<'a> {
     background: crate::scene::Rgb,
 }
 
-/// One band of pixel rows ([`BAND_ROWS`] by default): its polygons, its records and its counters. Bands
+/// One band of pixel rows ([`BAND_ROWS`] by default): its polygons, its records and its
+/// counters. Bands
 /// share nothing they write, and a pixel's result depends only on the polygons that reach
 /// it (taken in scene order), so the image does not depend on the band split or the thread
 /// count.
@@ -496,8 +531,6 @@ struct Band {
     first: RecordId,
     /// Pixel indices of the band.
     pixels: Range<usize>,
-    /// Polygons whose rows may meet the band, ascending.
-    polygons: Vec<u32>,
     /// Of those, the ones whose footprint bounds meet a tagged pixel of the band.
     footprint: Vec<u32>,
     store: RecordStore,
@@ -508,38 +541,22 @@ struct Band {
 }
 
 impl Band {
+    /// The band `rows` with the polygons `footprint` ([`footprint_polygons`]).
     fn new(
         scene: &ScreenScene,
         rank: &PixelRank,
         rows: Range<u32>,
-        polygons: Vec<u32>,
-        r: f64,
+        footprint: Vec<u32>,
         mask_words: usize,
     ) -> Self {
         let w = scene.width as usize;
         let pixels = rows.start as usize * w..rows.end as usize * w;
         let first = rank.before(pixels.start);
         let records = (rank.before(pixels.end) - first) as usize;
-        let footprint = if records == 0 {
-            Vec::new()
-        } else {
-            polygons
-                .iter()
-                .copied()
-                .filter(|&k| {
-                    let (lo, hi) = scene.polygons[k as usize].bounds();
-                    let columns = dilated_pixels(lo.x, hi.x, r, scene.width);
-                    let ys = dilated_pixels(lo.y, hi.y, r, scene.height);
-                    let ys = ys.start.max(rows.start)..ys.end.min(rows.end);
-                    rank.any_in(ys, columns, scene.width)
-                })
-                .collect()
-        };
         Self {
             rows,
             first,
             pixels,
-            polygons,
             footprint,
             store: RecordStore::new(records, mask_words),
             tiler: FilterTiler::new(),
@@ -595,42 +612,6 @@ impl Band {
                 });
         }
         self.store.allocate(&counts, k);
-    }
-
-    /// Crow's conventional tiler into the z-buffer at the band's untagged pixels. `color` and
-    /// `depth` are the band's rows.
-    fn draw_samples(
-        &self,
-        scene: &ScreenScene,
-        rank: &PixelRank,
-        color: &mut [crate::scene::Rgb],
-        depth: &mut [u64],
-    ) {
-        let w = scene.width as usize;
-        let lattice = SampleLattice::pixel_centres(scene.width, scene.height);
-        for &p in &self.polygons {
-            let poly = &scene.polygons[p as usize];
-            let tie = tie_key(poly) as u32 as u64;
-            walk(poly, &lattice, |span| {
-                if !self.rows.contains(&span.row) {
-                    return;
-                }
-                let row = span.row as usize * w;
-                for i in span.start..span.end {
-                    let k = row + i as usize;
-                    if rank.is_tagged(k) {
-                        continue;
-                    }
-                    let x = lattice.x(i);
-                    let key = u64::from(ordered_bits(poly.depth.at(x, span.y) as f32)) << 32 | tie;
-                    let local = k - self.pixels.start;
-                    if key < depth[local] {
-                        depth[local] = key;
-                        color[local] = poly.color.at(x, span.y);
-                    }
-                }
-            });
-        }
     }
 
     /// The filtering tiler (Fig. 12) at the band's tagged pixels: one fragment per visible
@@ -753,6 +734,66 @@ impl Band {
     /// by band, which the point sampler uses too, are not counted by either.)
     fn bytes(&self) -> usize {
         self.store.bytes() + std::mem::size_of_val(self.footprint.as_slice())
+    }
+}
+
+/// The `polygons` of the band `rows` whose dilated bounds meet a tagged pixel of the band
+/// (none when the band has no tagged pixel).
+fn footprint_polygons(
+    scene: &ScreenScene,
+    rank: &PixelRank,
+    rows: Range<u32>,
+    polygons: &[u32],
+    r: f64,
+) -> Vec<u32> {
+    let w = scene.width as usize;
+    if rank.before(rows.start as usize * w) == rank.before(rows.end as usize * w) {
+        return Vec::new();
+    }
+    polygons
+        .iter()
+        .copied()
+        .filter(|&k| {
+            let (lo, hi) = scene.polygons[k as usize].bounds();
+            let columns = dilated_pixels(lo.x, hi.x, r, scene.width);
+            let ys = dilated_pixels(lo.y, hi.y, r, scene.height);
+            let ys = ys.start.max(rows.start)..ys.end.min(rows.end);
+            rank.any_in(ys, columns, scene.width)
+        })
+        .collect()
+}
+
+/// Crow's conventional tiler into the z-buffer at every pixel centre of the band `rows`, for
+/// the band's `polygons`; `color` and `depth` are the band's rows. Equal depths go to the
+/// smaller polygon-derived key ([`tie_key`]), so the result does not depend on the order.
+fn draw_samples(
+    scene: &ScreenScene,
+    rows: Range<u32>,
+    polygons: &[u32],
+    color: &mut [crate::scene::Rgb],
+    depth: &mut [u64],
+) {
+    let w = scene.width as usize;
+    let first = rows.start as usize * w;
+    let lattice = SampleLattice::pixel_centres(scene.width, scene.height);
+    for &p in polygons {
+        let poly = &scene.polygons[p as usize];
+        let tie = tie_key(poly) as u32 as u64;
+        walk(poly, &lattice, |span| {
+            if !rows.contains(&span.row) {
+                return;
+            }
+            let row = span.row as usize * w - first;
+            for i in span.start..span.end {
+                let k = row + i as usize;
+                let x = lattice.x(i);
+                let key = u64::from(ordered_bits(poly.depth.at(x, span.y) as f32)) << 32 | tie;
+                if key < depth[k] {
+                    depth[k] = key;
+                    color[k] = poly.color.at(x, span.y);
+                }
+            }
+        });
     }
 }
 
