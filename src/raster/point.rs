@@ -147,33 +147,65 @@ pub(crate) fn band_range(band: usize, band_rows: u32, height: u32) -> Range<u32>
 /// meets its rows (pixel row `j` is `[j, j + 1)`). A polygon is listed in every band it may
 /// reach; the renderers themselves decide exactly which samples fall in a band.
 pub(crate) fn bin_by_band(scene: &ScreenScene, band_rows: u32, margin: f64) -> Vec<Vec<u32>> {
-    bin_by_band_in(scene, 0..scene.polygons.len(), band_rows, margin)
+    bin_in_order(scene, scene.polygons.len(), |i| i, band_rows, margin)
 }
 
 /// [`bin_by_band`] for the polygons `order` names, each band listing them in that order.
 pub(crate) fn bin_by_band_in(
     scene: &ScreenScene,
-    order: impl IntoIterator<Item = usize>,
+    order: &[usize],
+    band_rows: u32,
+    margin: f64,
+) -> Vec<Vec<u32>> {
+    bin_in_order(scene, order.len(), |i| order[i], band_rows, margin)
+}
+
+/// Polygons per chunk of the parallel binning.
+const BIN_CHUNK: usize = 1 << 14;
+
+/// Bins the polygons `at(0), …, at(n − 1)`: fixed chunks of the sequence are binned in
+/// parallel and each band's lists are joined in chunk order, so every band lists its polygons
+/// in sequence order whatever the thread count.
+fn bin_in_order(
+    scene: &ScreenScene,
+    n: usize,
+    at: impl Fn(usize) -> usize + Sync,
     band_rows: u32,
     margin: f64,
 ) -> Vec<Vec<u32>> {
     let band_rows = band_rows.max(1);
     let count = scene.height.div_ceil(band_rows) as usize;
-    let mut bins = vec![Vec::new(); count];
     let last = f64::from(scene.height) - 1.0;
-    for k in order {
-        let (lo, hi) = scene.polygons[k].bounds();
-        let (top, bottom) = (lo.y - margin, hi.y + margin);
-        if !(bottom >= 0.0 && top < f64::from(scene.height)) {
-            continue;
-        }
-        let j0 = top.floor().clamp(0.0, last) as u32;
-        let j1 = bottom.floor().clamp(0.0, last) as u32;
-        for bin in &mut bins[(j0 / band_rows) as usize..=(j1 / band_rows) as usize] {
-            bin.push(k as u32);
-        }
-    }
-    bins
+    let parts: Vec<Vec<Vec<u32>>> = (0..n.div_ceil(BIN_CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut bins = vec![Vec::new(); count];
+            for i in c * BIN_CHUNK..((c + 1) * BIN_CHUNK).min(n) {
+                let k = at(i);
+                let (lo, hi) = scene.polygons[k].bounds();
+                let (top, bottom) = (lo.y - margin, hi.y + margin);
+                if !(bottom >= 0.0 && top < f64::from(scene.height)) {
+                    continue;
+                }
+                let j0 = top.floor().clamp(0.0, last) as u32;
+                let j1 = bottom.floor().clamp(0.0, last) as u32;
+                for bin in &mut bins[(j0 / band_rows) as usize..=(j1 / band_rows) as usize] {
+                    bin.push(k as u32);
+                }
+            }
+            bins
+        })
+        .collect();
+    (0..count)
+        .into_par_iter()
+        .map(|b| {
+            let mut bin = Vec::with_capacity(parts.iter().map(|p| p[b].len()).sum());
+            for p in &parts {
+                bin.extend_from_slice(&p[b]);
+            }
+            bin
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -60,11 +60,12 @@ impl Default for PriorityOptions {
 pub fn back_to_front(scene: &ScreenScene) -> Vec<usize> {
     let far: Vec<f64> = scene
         .polygons
-        .iter()
+        .par_iter()
         .map(|p| p.vertices.iter().map(|v| v.z).fold(f64::MIN, f64::max))
         .collect();
     let mut order: Vec<usize> = (0..scene.polygons.len()).collect();
-    order.sort_by(|&a, &b| {
+    // A total order (ties by id), so the parallel sort has one result.
+    order.par_sort_by(|&a, &b| {
         far[b]
             .total_cmp(&far[a])
             .then(scene.polygons[a].id.cmp(&scene.polygons[b].id))
@@ -103,7 +104,7 @@ impl PriorityOptions {
             })
         });
         let bins = stats.time("sort", || {
-            bin_by_band_in(scene, back_to_front(scene), band_rows, r + 1.0)
+            bin_by_band_in(scene, &back_to_front(scene), band_rows, r + 1.0)
         });
         let mut image = LinearImage::filled(w, h, scene.background);
         let lattice = SampleLattice::pixel_centres(w, h);
