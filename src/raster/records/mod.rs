@@ -351,8 +351,9 @@ impl RecordsOptions {
         stats.tagged_pixels = rank.count() as u64;
         let full_mask = masks.full_mask();
 
-        // Cull: which polygons' footprints meet tagged pixels of each band, then the least
-        // far depth of a polygon covering the whole footprint of each tagged pixel.
+        // Cull: the setups of the polygons that reach tagged pixels (each once, in polygon
+        // order), then per tagged pixel the least far depth of a polygon covering its whole
+        // footprint.
         let (mut bands, setups, setup_of) = stats.time("cull", || {
             let mut bands: Vec<Band> = footprints
                 .into_iter()
@@ -367,7 +368,7 @@ impl RecordsOptions {
             for band in &bands {
                 for &k in &band.footprint {
                     if setup_of[k as usize] == NO_SETUP {
-                        setup_of[k as usize] = 0;
+                        setup_of[k as usize] = 0; // seen; numbered below
                         needed.push(k);
                     }
                 }
