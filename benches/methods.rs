@@ -11,10 +11,8 @@
 //! Crow pattern at 1024².
 //!
 //! Kept short so that `cargo bench` ends in a few minutes on 2 cores: 10 samples of one
-//! iteration each (flat sampling), 1 s warm-up, 3 s measurement. Scanline is left out on
-//! `mesh-field` and `layers-20k`: with 16 sub-scanlines per row and hundreds of spans per
-//! line a render takes seconds there (about 6 s on `mesh-field`), which ten samples would
-//! turn into minutes; run it with `prefilter render --stats` or `prefilter compare`.
+//! iteration each (flat sampling), 1 s warm-up, 3 s measurement (scanline, about 1.4 s a
+//! render on `mesh-field`, takes its ten samples however long they last).
 //! Rayon uses all cores; set `RAYON_NUM_THREADS` to pin the thread count.
 
 use std::time::Duration;
@@ -25,12 +23,12 @@ use prefilter::geometry::{ScreenScene, project};
 use prefilter::raster::Method;
 use prefilter::scene::patterns;
 
-/// (scene, width, height, whether scanline is run on it).
-const SCENES: [(&str, u32, u32, bool); 4] = [
-    ("mesh-field", 1920, 1080, false),
-    ("layers-20k", 1024, 1024, false),
-    ("crow-parabolas", 1024, 1024, true),
-    ("rounded-cube", 256, 256, true),
+/// (scene, width, height).
+const SCENES: [(&str, u32, u32); 4] = [
+    ("mesh-field", 1920, 1080),
+    ("layers-20k", 1024, 1024),
+    ("crow-parabolas", 1024, 1024),
+    ("rounded-cube", 256, 256),
 ];
 
 const METHODS: [&str; 5] = ["point", "supersample/4", "records", "scanline", "priority"];
@@ -56,13 +54,10 @@ fn configure<'a>(
 }
 
 fn methods(c: &mut Criterion) {
-    for (name, w, h, scanline) in SCENES {
+    for (name, w, h) in SCENES {
         let s = screen(name, w, h);
         let mut g = configure(c, &format!("{name}-{w}x{h}"));
         for spec in METHODS {
-            if spec == "scanline" && !scanline {
-                continue;
-            }
             let method: Method = spec.parse().expect("method spec");
             g.bench_function(BenchmarkId::from_parameter(spec), |b| {
                 b.iter(|| method.render(&s, Filter::Box))
@@ -74,7 +69,7 @@ fn methods(c: &mut Criterion) {
 
 fn record_stages(c: &mut Criterion) {
     let method: Method = "records".parse().expect("method spec");
-    for (name, w, h, _) in &SCENES[..3] {
+    for (name, w, h) in &SCENES[..3] {
         let s = screen(name, *w, *h);
         let mut g = configure(c, &format!("records-stages/{name}"));
         for phase in RECORD_PHASES {

@@ -54,7 +54,7 @@ pub enum Studies {
 #[derive(clap::Args, Debug)]
 pub struct ScalingArgs {
     /// Method specs, comma-separated (default: point, supersample/grid:4, records, priority;
-    /// scanline is quadratic on large meshes, add it by hand).
+    /// scanline takes seconds per render on the largest meshes: add it here).
     #[arg(long, value_delimiter = ',')]
     pub methods: Option<Vec<String>>,
     /// Triangle counts of the triangles study, comma-separated (`1k,4k,1M`; default 1k, 4k,

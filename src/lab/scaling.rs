@@ -35,8 +35,8 @@ use super::measure::{spread, time_renders};
 use super::table::{csv, markdown_table, sig3, text_table};
 use super::{LabError, create_dir, family, short_spec, write_text};
 
-/// The methods of the default study. Scanline is left out: its sorted edge lists make it
-/// quadratic in the triangles of a row, minutes on the largest meshes (add it by hand).
+/// The methods of the default study. Scanline is left out to keep the study near a minute: at
+/// 16 sub-scanlines a render takes seconds on the largest meshes (add it with `--methods`).
 pub const DEFAULT_SCALING_METHODS: &[&str] =
     &["point", "supersample/grid:4", "records", "priority"];
 /// Triangle counts of the default triangles study.
