@@ -122,7 +122,7 @@ fn weld_naive(scene: &ScreenScene) -> (Vec<u32>, usize) {
 }
 
 /// `offsets[p]`: the first vertex (and edge) slot of polygon `p`; `offsets[n]` the total.
-fn edge_offsets(scene: &ScreenScene) -> Vec<u32> {
+pub(crate) fn edge_offsets(scene: &ScreenScene) -> Vec<u32> {
     let mut offsets = Vec::with_capacity(scene.polygons.len() + 1);
     offsets.push(0u32);
     for p in &scene.polygons {
@@ -442,11 +442,7 @@ impl Adjacency {
     /// edges by one sort of every edge tuple. For tests.
     pub fn build_naive(scene: &ScreenScene) -> Self {
         let (class, welded_vertices) = weld_naive(scene);
-        let mut offsets = Vec::with_capacity(scene.polygons.len() + 1);
-        offsets.push(0u32);
-        for p in &scene.polygons {
-            offsets.push(offsets.last().unwrap() + p.vertices.len() as u32);
-        }
+        let offsets = edge_offsets(scene);
         // Every edge as (lower vertex, upper vertex, forward?, polygon, slot), sorted so that
         // the edges along one vertex pair are adjacent: a run of exactly two running in opposite
         // directions is a manifold edge.

@@ -29,7 +29,7 @@ use bitvec::vec::BitVec;
 use glam::DVec2;
 use rayon::prelude::*;
 
-use super::adjacency::Adjacency;
+use super::adjacency::{Adjacency, edge_offsets};
 use super::{Facing, ScreenPolygon, ScreenScene};
 
 /// Thresholds for tagging small and thin polygons.
@@ -166,11 +166,7 @@ impl Tags {
         radius: f64,
         options: &TagOptions,
     ) -> Tags {
-        let mut offsets = Vec::with_capacity(scene.polygons.len() + 1);
-        offsets.push(0u32);
-        for p in &scene.polygons {
-            offsets.push(offsets.last().unwrap() + p.vertices.len() as u32);
-        }
+        let offsets = edge_offsets(scene);
         let mut edge_tags = BitVec::repeat(false, *offsets.last().unwrap() as usize);
         let mut pixels = BitVec::repeat(false, scene.pixel_count());
         let mut tagged_edges = 0;
@@ -262,16 +258,6 @@ impl Tags {
 
 /// Polygons per parallel task of [`Tags::build`].
 const POLYGON_CHUNK: usize = 4096;
-
-/// `offsets[p]`: the first edge slot of polygon `p`; `offsets[n]` the total.
-fn edge_offsets(scene: &ScreenScene) -> Vec<u32> {
-    let mut offsets = Vec::with_capacity(scene.polygons.len() + 1);
-    offsets.push(0u32);
-    for p in &scene.polygons {
-        offsets.push(offsets.last().unwrap() + p.vertices.len() as u32);
-    }
-    offsets
-}
 
 /// What the tag phase needs of one polygon, gathered in one pass over the scene.
 struct Shape {
