@@ -56,6 +56,12 @@ fn to_index(v: f64, n: u32) -> u32 {
     v.clamp(0.0, n as f64) as u32
 }
 
+/// The pixels along one axis of an `n`-pixel image whose footprint of radius `r` may reach
+/// the extent `[lo, hi]` (a superset: `[lo − r, hi + r]` widened to whole pixels).
+pub fn dilated_pixels(lo: f64, hi: f64, r: f64, n: u32) -> std::ops::Range<u32> {
+    to_index((lo - r - 0.5).floor(), n)..to_index((hi + r - 0.5).ceil() + 1.0, n)
+}
+
 impl FilterTiler {
     /// An empty tiler.
     pub fn new() -> Self {
@@ -262,12 +268,8 @@ pub fn tile_reference(
         (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
         |(lo, hi), &p| (lo.min(p), hi.max(p)),
     );
-    let i0 = to_index((lo.x - r - 0.5).floor(), width);
-    let i1 = to_index((hi.x + r - 0.5).ceil() + 1.0, width);
-    let j0 = to_index((lo.y - r - 0.5).floor(), height);
-    let j1 = to_index((hi.y + r - 0.5).ceil() + 1.0, height);
-    for j in j0..j1 {
-        for i in i0..i1 {
+    for j in dilated_pixels(lo.y, hi.y, r, height) {
+        for i in dilated_pixels(lo.x, hi.x, r, width) {
             let f = coverage.eval(poly, DVec2::new(i as f64 + 0.5, j as f64 + 0.5));
             if f != 0.0 {
                 emit(i, j, f);

@@ -115,9 +115,7 @@ impl SampleLattice {
 #[inline]
 fn first_at_or_after(v: f64, origin: f64, step: f64, n: u32) -> u32 {
     let at = |i: u32| origin + i as f64 * step;
-    // `x / 1` is `x` exactly: skip the division on pixel-centre lattices.
-    let offset = v - origin;
-    let estimate = if step == 1.0 { offset } else { offset / step }.ceil();
+    let estimate = ((v - origin) / step).ceil();
     // NaN (not produced by valid input) lands on 0 and stays there: no comparison holds.
     let mut i = estimate.clamp(0.0, n as f64) as u32;
     while i > 0 && at(i - 1) >= v {

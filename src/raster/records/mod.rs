@@ -42,7 +42,7 @@ use self::store::{PixelRank, RecordId, RecordStore};
 use super::edges::{SampleLattice, walk};
 use super::point::{BAND_ROWS, band_range, bin_by_band};
 use super::{RenderStats, Rendered, Renderer};
-use crate::coverage::tiler::FilterTiler;
+use crate::coverage::tiler::{FilterTiler, dilated_pixels};
 use crate::coverage::{Coverage, CoverageMode, MaskCoverage};
 use crate::filter::Filter;
 use crate::geometry::adjacency::Adjacency;
@@ -796,13 +796,6 @@ fn draw_samples(
             }
         });
     }
-}
-
-/// The pixels `[lo − r, hi + r]` may reach along one axis of an `n`-pixel image (a superset
-/// of the pixels whose footprint meets the extent `[lo, hi]`).
-fn dilated_pixels(lo: f64, hi: f64, r: f64, n: u32) -> Range<u32> {
-    let clamp = |v: f64| v.clamp(0.0, f64::from(n)) as u32;
-    clamp((lo - r - 0.5).floor())..clamp((hi + r - 0.5).ceil() + 1.0)
 }
 
 #[inline]
