@@ -18,6 +18,7 @@ use glam::DVec2;
 
 use super::{CoverageModeError, EdgeBlock, Side};
 use crate::filter::Filter;
+use crate::geometry::floor::ceil_i64;
 
 /// Largest accepted `B`.
 pub const MAX_BITS: u32 = 4096;
@@ -153,7 +154,7 @@ impl MaskCoverage {
     /// Samples (columns or rows) whose centre offset is below `t` (relative to the centre).
     #[inline]
     fn count_below(&self, t: f64, cell: f64, n: usize) -> i32 {
-        ((t + self.radius) / cell - 0.5).ceil().clamp(0.0, n as f64) as i32
+        ceil_i64((t + self.radius) / cell - 0.5).clamp(0, n as i64) as i32
     }
 
     /// The column range of every sample row, from edge blocks that include every edge meeting

@@ -29,6 +29,7 @@
 //! [`tile_reference`] is the naive twin: every pixel of the dilated bounding box, evaluated,
 //! kept when nonzero.
 
+use crate::geometry::floor::{ceil_i64, floor_i64};
 use glam::DVec2;
 
 use super::{Coverage, EdgeBlock, Side};
@@ -50,16 +51,16 @@ pub struct FilterTiler {
     right: Vec<EdgeBlock>,
 }
 
-/// Clamps `v` into `[0, n]` and converts (NaN gives 0).
+/// Clamps `v` into `[0, n]` and converts.
 #[inline]
-fn to_index(v: f64, n: u32) -> u32 {
-    v.clamp(0.0, n as f64) as u32
+fn to_index(v: i64, n: u32) -> u32 {
+    v.clamp(0, i64::from(n)) as u32
 }
 
 /// The pixels along one axis of an `n`-pixel image whose footprint of radius `r` may reach
 /// the extent `[lo, hi]` (a superset: `[lo − r, hi + r]` widened to whole pixels).
 pub fn dilated_pixels(lo: f64, hi: f64, r: f64, n: u32) -> std::ops::Range<u32> {
-    to_index((lo - r - 0.5).floor(), n)..to_index((hi + r - 0.5).ceil() + 1.0, n)
+    to_index(floor_i64(lo - r - 0.5), n)..to_index(ceil_i64(hi + r - 0.5).saturating_add(1), n)
 }
 
 impl FilterTiler {
@@ -170,8 +171,8 @@ impl FilterTiler {
             .chain(right)
             .map(|e| e.bottom.y)
             .fold(f64::NEG_INFINITY, f64::max);
-        let j_lo = to_index((ymin - 0.5 - r).floor() + 1.0, rows.end).max(rows.start);
-        let j_hi = to_index((ymax - 0.5 + r).ceil(), rows.end);
+        let j_lo = to_index(floor_i64(ymin - 0.5 - r).saturating_add(1), rows.end).max(rows.start);
+        let j_hi = to_index(ceil_i64(ymax - 0.5 + r), rows.end);
 
         // Queues: windows [start, end) into the sorted chains.
         let (mut ls, mut le, mut rs, mut re) = (0usize, 0usize, 0usize, 0usize);
@@ -207,12 +208,13 @@ impl FilterTiler {
                 xmax = xmax.max(a.max(b));
                 xr_in = xr_in.min(a.min(b));
             }
-            let i_lo = to_index((xmin - 0.5 - r).floor() + 1.0, width);
-            let i_hi = to_index((xmax - 0.5 + r).ceil(), width).max(i_lo);
+            let i_lo = to_index(floor_i64(xmin - 0.5 - r).saturating_add(1), width);
+            let i_hi = to_index(ceil_i64(xmax - 0.5 + r), width).max(i_lo);
             let (mut in_lo, mut in_hi) = (i_hi, i_hi);
             if y0 >= ymin && y1 <= ymax {
-                let a = to_index((xl_in + r - 0.5).ceil(), width).clamp(i_lo, i_hi);
-                let b = to_index((xr_in - r - 0.5).floor() + 1.0, width).clamp(i_lo, i_hi);
+                let a = to_index(ceil_i64(xl_in + r - 0.5), width).clamp(i_lo, i_hi);
+                let b =
+                    to_index(floor_i64(xr_in - r - 0.5).saturating_add(1), width).clamp(i_lo, i_hi);
                 if a < b {
                     (in_lo, in_hi) = (a, b);
                 }

@@ -3,6 +3,7 @@
 
 pub mod adjacency;
 pub mod clip;
+pub mod floor;
 pub mod polygon;
 pub mod project;
 pub mod tagging;

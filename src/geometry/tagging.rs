@@ -30,6 +30,7 @@ use glam::DVec2;
 use rayon::prelude::*;
 
 use super::adjacency::{Adjacency, edge_offsets};
+use super::floor::{ceil_i64, floor_i64};
 use super::{Facing, ScreenPolygon, ScreenScene};
 
 /// Thresholds for tagging small and thin polygons.
@@ -476,30 +477,6 @@ fn footprint_span(width: u32, a: DVec2, b: DVec2, r: f64, j: i64) -> Option<(i64
     let i0 = ceil_i64(xa.min(xb) - r - 0.5).max(0);
     let i1 = floor_i64(xa.max(xb) + r - 0.5).min(width as i64 - 1);
     (i0 <= i1).then_some((i0, i1))
-}
-
-/// `x.floor() as i64` for every `x` (NaN and the infinities included) without a call to
-/// libm's `floor`, which the baseline x86-64 target (no SSE4.1 `roundsd`) makes.
-#[inline]
-fn floor_i64(x: f64) -> i64 {
-    // Truncation is exact, and saturates as the cast of the floor does.
-    let t = x as i64;
-    if (t as f64) > x {
-        t.saturating_sub(1)
-    } else {
-        t
-    }
-}
-
-/// `x.ceil() as i64` for every `x`, as [`floor_i64`].
-#[inline]
-fn ceil_i64(x: f64) -> i64 {
-    let t = x as i64;
-    if (t as f64) < x {
-        t.saturating_add(1)
-    } else {
-        t
-    }
 }
 
 /// Side of the square screen tiles that bin polygons for the intersection search, pixels.

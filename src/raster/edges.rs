@@ -32,6 +32,7 @@
 
 use glam::DVec2;
 
+use crate::geometry::floor::ceil_i64;
 use crate::geometry::{ColorPlane, Plane, ScreenPolygon};
 use crate::scene::Rgb;
 
@@ -115,9 +116,9 @@ impl SampleLattice {
 #[inline]
 fn first_at_or_after(v: f64, origin: f64, step: f64, n: u32) -> u32 {
     let at = |i: u32| origin + i as f64 * step;
-    let estimate = ((v - origin) / step).ceil();
+    let estimate = ceil_i64((v - origin) / step);
     // NaN (not produced by valid input) lands on 0 and stays there: no comparison holds.
-    let mut i = estimate.clamp(0.0, n as f64) as u32;
+    let mut i = estimate.clamp(0, i64::from(n)) as u32;
     while i > 0 && at(i - 1) >= v {
         i -= 1;
     }

@@ -32,6 +32,7 @@ use rayon::prelude::*;
 use super::edges::{self, SampleLattice, ShaderInterpolator};
 use super::{RenderStats, Rendered, Renderer};
 use crate::filter::Filter;
+use crate::geometry::floor::floor_i64;
 use crate::geometry::{PolygonId, ScreenScene};
 use crate::imaging::LinearImage;
 
@@ -175,7 +176,7 @@ fn bin_in_order(
 ) -> Vec<Vec<u32>> {
     let band_rows = band_rows.max(1);
     let count = scene.height.div_ceil(band_rows) as usize;
-    let last = f64::from(scene.height) - 1.0;
+    let last = i64::from(scene.height) - 1;
     let parts: Vec<Vec<Vec<u32>>> = (0..n.div_ceil(BIN_CHUNK))
         .into_par_iter()
         .map(|c| {
@@ -187,8 +188,8 @@ fn bin_in_order(
                 if !(bottom >= 0.0 && top < f64::from(scene.height)) {
                     continue;
                 }
-                let j0 = top.floor().clamp(0.0, last) as u32;
-                let j1 = bottom.floor().clamp(0.0, last) as u32;
+                let j0 = floor_i64(top).clamp(0, last) as u32;
+                let j1 = floor_i64(bottom).clamp(0, last) as u32;
                 for bin in &mut bins[(j0 / band_rows) as usize..=(j1 / band_rows) as usize] {
                     bin.push(k as u32);
                 }
