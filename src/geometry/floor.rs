@@ -54,13 +54,8 @@ mod tests {
             f64::NEG_INFINITY,
             f64::NAN,
         ];
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let randoms = (0..100_000).map(|_| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            f64::from_bits(state)
-        });
+        let mut rng = crate::rng::SplitMix64(3);
+        let randoms = (0..100_000).map(|_| f64::from_bits(rng.next_u64()));
         for x in specials.into_iter().chain(randoms) {
             assert_eq!(floor_i64(x), x.floor() as i64, "floor {x:e}");
             assert_eq!(ceil_i64(x), x.ceil() as i64, "ceil {x:e}");

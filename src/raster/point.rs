@@ -27,6 +27,7 @@
 
 use std::ops::Range;
 
+use glam::DVec2;
 use rayon::prelude::*;
 
 use super::edges::{self, SampleLattice, ShaderInterpolator};
@@ -148,7 +149,33 @@ pub(crate) fn band_range(band: usize, band_rows: u32, height: u32) -> Range<u32>
 /// meets its rows (pixel row `j` is `[j, j + 1)`). A polygon is listed in every band it may
 /// reach; the renderers themselves decide exactly which samples fall in a band.
 pub(crate) fn bin_by_band(scene: &ScreenScene, band_rows: u32, margin: f64) -> Vec<Vec<u32>> {
-    bin_in_order(scene, scene.polygons.len(), |i| i, band_rows, margin)
+    bin_in_order(
+        scene,
+        scene.polygons.len(),
+        |i| i,
+        band_rows,
+        margin,
+        |_, _| (),
+    )
+    .0
+}
+
+/// [`bin_by_band`], and `of_bounds(lo, hi)` of every polygon's bounds, in polygon order, from
+/// the same pass over the polygons.
+pub(crate) fn bin_by_band_with<T: Send>(
+    scene: &ScreenScene,
+    band_rows: u32,
+    margin: f64,
+    of_bounds: impl Fn(DVec2, DVec2) -> T + Sync,
+) -> (Vec<Vec<u32>>, Vec<T>) {
+    bin_in_order(
+        scene,
+        scene.polygons.len(),
+        |i| i,
+        band_rows,
+        margin,
+        of_bounds,
+    )
 }
 
 /// [`bin_by_band`] for the polygons `order` names, each band listing them in that order.
@@ -158,7 +185,15 @@ pub(crate) fn bin_by_band_in(
     band_rows: u32,
     margin: f64,
 ) -> Vec<Vec<u32>> {
-    bin_in_order(scene, order.len(), |i| order[i], band_rows, margin)
+    bin_in_order(
+        scene,
+        order.len(),
+        |i| order[i],
+        band_rows,
+        margin,
+        |_, _| (),
+    )
+    .0
 }
 
 /// Polygons per chunk of the parallel binning.
@@ -166,24 +201,29 @@ const BIN_CHUNK: usize = 1 << 14;
 
 /// Bins the polygons `at(0), …, at(n − 1)`: fixed chunks of the sequence are binned in
 /// parallel and each band's lists are joined in chunk order, so every band lists its polygons
-/// in sequence order whatever the thread count.
-fn bin_in_order(
+/// in sequence order whatever the thread count. Also returns `of_bounds` of each one's
+/// bounds, in sequence order.
+fn bin_in_order<T: Send>(
     scene: &ScreenScene,
     n: usize,
     at: impl Fn(usize) -> usize + Sync,
     band_rows: u32,
     margin: f64,
-) -> Vec<Vec<u32>> {
+    of_bounds: impl Fn(DVec2, DVec2) -> T + Sync,
+) -> (Vec<Vec<u32>>, Vec<T>) {
     let band_rows = band_rows.max(1);
     let count = scene.height.div_ceil(band_rows) as usize;
     let last = i64::from(scene.height) - 1;
-    let parts: Vec<Vec<Vec<u32>>> = (0..n.div_ceil(BIN_CHUNK))
+    let (parts, mapped): (Vec<Vec<Vec<u32>>>, Vec<Vec<T>>) = (0..n.div_ceil(BIN_CHUNK))
         .into_par_iter()
         .map(|c| {
             let mut bins = vec![Vec::new(); count];
-            for i in c * BIN_CHUNK..((c + 1) * BIN_CHUNK).min(n) {
+            let range = c * BIN_CHUNK..((c + 1) * BIN_CHUNK).min(n);
+            let mut mapped = Vec::with_capacity(range.len());
+            for i in range {
                 let k = at(i);
                 let (lo, hi) = scene.polygons[k].bounds();
+                mapped.push(of_bounds(lo, hi));
                 let (top, bottom) = (lo.y - margin, hi.y + margin);
                 if !(bottom >= 0.0 && top < f64::from(scene.height)) {
                     continue;
@@ -194,10 +234,10 @@ fn bin_in_order(
                     bin.push(k as u32);
                 }
             }
-            bins
+            (bins, mapped)
         })
-        .collect();
-    (0..count)
+        .unzip();
+    let bins = (0..count)
         .into_par_iter()
         .map(|b| {
             let mut bin = Vec::with_capacity(parts.iter().map(|p| p[b].len()).sum());
@@ -206,13 +246,14 @@ fn bin_in_order(
             }
             bin
         })
-        .collect()
+        .collect();
+    (bins, mapped.into_iter().flatten().collect())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::{DVec2, Vec3};
+    use glam::Vec3;
 
     #[test]
     fn keys_order_by_depth_then_id() {

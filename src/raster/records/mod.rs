@@ -40,7 +40,7 @@ use self::geometry::{FragmentGeometry, GeometryScratch, edge_planes};
 use self::resolve::{SampleWeights, Scratch};
 use self::store::{PixelRank, RecordId, RecordStore};
 use super::edges::{SampleLattice, walk};
-use super::point::{BAND_ROWS, band_range, bin_by_band};
+use super::point::{BAND_ROWS, band_range, bin_by_band_with};
 use super::{RenderStats, Rendered, Renderer};
 use crate::coverage::tiler::{FilterTiler, dilated_pixels};
 use crate::coverage::{Coverage, CoverageMode, MaskCoverage};
@@ -304,7 +304,12 @@ impl RecordsOptions {
         let mut image = LinearImage::filled(w, h, scene.background);
         let chunk = (band_rows as usize * w as usize).max(1);
         let (tags, adjacency_bytes, rank, footprints) = stats.time("tag+samples", || {
-            let bins = bin_by_band(scene, band_rows, r + 1.0);
+            let (bins, rects) = bin_by_band_with(scene, band_rows, r + 1.0, |lo, hi| {
+                [
+                    dilated_pixels(lo.x, hi.x, r, w),
+                    dilated_pixels(lo.y, hi.y, r, h),
+                ]
+            });
             let (tagged, ()) = rayon::join(
                 || {
                     let (tags, adjacency_bytes) = if self.tagging {
@@ -318,6 +323,7 @@ impl RecordsOptions {
                     };
                     let rank = PixelRank::new(&tags.pixels);
                     // Which polygons of each band reach its tagged pixels.
+                    let blocks = TaggedBlocks::new(&rank, w, h);
                     let footprints: Vec<Vec<u32>> = bins
                         .par_iter()
                         .enumerate()
@@ -325,9 +331,10 @@ impl RecordsOptions {
                             footprint_polygons(
                                 scene,
                                 &rank,
+                                &blocks,
+                                &rects,
                                 band_range(b, band_rows, h),
                                 polygons,
-                                r,
                             )
                         })
                         .collect();
@@ -738,14 +745,16 @@ impl Band {
     }
 }
 
-/// The `polygons` of the band `rows` whose dilated bounds meet a tagged pixel of the band
-/// (none when the band has no tagged pixel).
+/// The `polygons` of the band `rows` whose footprint bounds (`rects`: `[columns, rows]` as
+/// [`dilated_pixels`] gives them) meet a tagged pixel of the band (none when the band has no
+/// tagged pixel).
 fn footprint_polygons(
     scene: &ScreenScene,
     rank: &PixelRank,
+    blocks: &TaggedBlocks,
+    rects: &[[Range<u32>; 2]],
     rows: Range<u32>,
     polygons: &[u32],
-    r: f64,
 ) -> Vec<u32> {
     let w = scene.width as usize;
     if rank.before(rows.start as usize * w) == rank.before(rows.end as usize * w) {
@@ -755,13 +764,56 @@ fn footprint_polygons(
         .iter()
         .copied()
         .filter(|&k| {
-            let (lo, hi) = scene.polygons[k as usize].bounds();
-            let columns = dilated_pixels(lo.x, hi.x, r, scene.width);
-            let ys = dilated_pixels(lo.y, hi.y, r, scene.height);
+            let [columns, ys] = &rects[k as usize];
             let ys = ys.start.max(rows.start)..ys.end.min(rows.end);
-            rank.any_in(ys, columns, scene.width)
+            blocks.any_in(ys.clone(), columns.clone())
+                && rank.any_in(ys, columns.clone(), scene.width)
         })
         .collect()
+}
+
+/// Side of the square pixel blocks of [`TaggedBlocks`].
+const BLOCK: u32 = 8;
+
+/// Which `BLOCK × BLOCK` pixel blocks hold a tagged pixel: a few bits that reject most
+/// polygons of a sparsely tagged image before [`PixelRank::any_in`] reads their rows.
+struct TaggedBlocks {
+    /// Words per row of blocks.
+    stride: usize,
+    /// Row-major bits, one row of blocks per `stride` words.
+    bits: Vec<u64>,
+}
+
+impl TaggedBlocks {
+    fn new(rank: &PixelRank, width: u32, height: u32) -> Self {
+        let stride = width.div_ceil(BLOCK).div_ceil(64) as usize;
+        let w = width as usize;
+        let mut bits = vec![0u64; stride * height.div_ceil(BLOCK) as usize];
+        bits.par_chunks_mut(stride.max(1))
+            .enumerate()
+            .for_each(|(by, row)| {
+                let y0 = by * BLOCK as usize;
+                let y1 = (y0 + BLOCK as usize).min(height as usize);
+                for k in rank.pixels_in(y0 * w..y1 * w) {
+                    let bx = (k % w) / BLOCK as usize;
+                    row[bx / 64] |= 1 << (bx % 64);
+                }
+            });
+        Self { stride, bits }
+    }
+
+    /// Whether a block meeting `columns` of `rows` holds a tagged pixel (a superset of
+    /// [`PixelRank::any_in`]).
+    fn any_in(&self, rows: Range<u32>, columns: Range<u32>) -> bool {
+        if rows.is_empty() || columns.is_empty() {
+            return false;
+        }
+        let (b0, b1) = (columns.start / BLOCK, (columns.end - 1) / BLOCK);
+        (rows.start / BLOCK..=(rows.end - 1) / BLOCK).any(|by| {
+            let row = &self.bits[by as usize * self.stride..][..self.stride];
+            (b0..=b1).any(|bx| row[bx as usize / 64] >> (bx % 64) & 1 == 1)
+        })
+    }
 }
 
 /// Crow's conventional tiler into the z-buffer at every pixel centre of the band `rows`, for
@@ -801,4 +853,40 @@ fn draw_samples(
 #[inline]
 fn pixel_centre(i: u32, j: u32) -> DVec2 {
     DVec2::new(i as f64 + 0.5, j as f64 + 0.5)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bitvec::vec::BitVec;
+
+    #[test]
+    fn tagged_blocks_answer_for_the_whole_blocks() {
+        let (w, h) = (77u32, 45u32);
+        let mut rng = crate::rng::SplitMix64(7);
+        let mut next = move |n: u32| (rng.next_u64() % u64::from(n)) as u32;
+        for density in [1, 20, 400] {
+            let mut tags = BitVec::repeat(false, (w * h) as usize);
+            for _ in 0..density {
+                tags.set((next(w) + next(h) * w) as usize, true);
+            }
+            let rank = PixelRank::new(&tags);
+            let blocks = TaggedBlocks::new(&rank, w, h);
+            for _ in 0..2000 {
+                let (x0, y0) = (next(w + 1), next(h + 1));
+                let (x1, y1) = (x0 + next(w + 1 - x0), y0 + next(h + 1 - y0));
+                // Naively: a tagged pixel in some block the rectangle meets.
+                let whole = |lo: u32, hi: u32, n: u32| {
+                    (lo / BLOCK * BLOCK)..(hi.div_ceil(BLOCK) * BLOCK).min(n)
+                };
+                let expected = x0 < x1
+                    && y0 < y1
+                    && whole(y0, y1, h)
+                        .any(|j| whole(x0, x1, w).any(|i| tags[(j * w + i) as usize]));
+                let got = blocks.any_in(y0..y1, x0..x1);
+                assert_eq!(got, expected, "rect {x0}..{x1} × {y0}..{y1}");
+                assert!(got || !rank.any_in(y0..y1, x0..x1, w));
+            }
+        }
+    }
 }
