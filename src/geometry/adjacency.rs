@@ -487,6 +487,11 @@ impl Adjacency {
         &self.neighbours[self.offsets[p] as usize..self.offsets[p + 1] as usize]
     }
 
+    /// The [`edge_offsets`] of the scene it was built from.
+    pub(crate) fn offsets(&self) -> &[u32] {
+        &self.offsets
+    }
+
     /// Bytes held.
     pub fn bytes(&self) -> usize {
         (self.neighbours.len() + self.offsets.len()) * 4

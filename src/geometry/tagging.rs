@@ -98,7 +98,8 @@ pub fn min_width(points: &[DVec2]) -> f64 {
 }
 
 impl Tags {
-    /// Tags `scene` for a filter of radius `radius` (pixels).
+    /// Tags `scene`, whose adjacent-polygon list is `adjacency`, for a filter of radius
+    /// `radius` (pixels).
     ///
     /// In parallel where it pays, deterministically: polygons in fixed chunks, tiles one by
     /// one, the results concatenated in order; the pixels are marked last, in bands of
@@ -109,7 +110,12 @@ impl Tags {
         radius: f64,
         options: &TagOptions,
     ) -> Tags {
-        let offsets = edge_offsets(scene);
+        let offsets = adjacency.offsets().to_vec();
+        assert_eq!(
+            offsets.len(),
+            scene.polygons.len() + 1,
+            "adjacency of another scene"
+        );
         let shapes: Vec<Shape> = scene
             .polygons
             .par_iter()
@@ -648,8 +654,11 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, D
                         if bj[0] >= bi[2] {
                             break;
                         }
-                        // The naive twin's tests (depth first: cheapest to fail), in its
-                        // order of the pair.
+                        // The naive twin's tests (all must hold; the cheapest to fail
+                        // first: overlap in y, then in depth), in its order of the pair.
+                        if bj[1] >= bi[3] || bi[1] >= bj[3] {
+                            continue;
+                        }
                         if bi[5] < bj[4] || bj[5] < bi[4] {
                             continue;
                         }
