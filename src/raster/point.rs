@@ -247,7 +247,11 @@ fn bin_in_order<T: Send>(
             bin
         })
         .collect();
-    (bins, mapped.into_iter().flatten().collect())
+    let mut all = Vec::with_capacity(n);
+    for m in mapped {
+        all.extend(m);
+    }
+    (bins, all)
 }
 
 #[cfg(test)]
