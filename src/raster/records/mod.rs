@@ -11,7 +11,8 @@
 //! 2. **cull** — for every tagged pixel, the least far depth of a polygon that covers its whole
 //!    footprint (the interior run of Crow's filtering tiler);
 //! 3. **count** — visible candidate fragments per record, so that every record gets exactly
-//!    `min(count, K)` slots: memory follows the scene;
+//!    `min(count, K)` slots: memory follows the scene; and per polygon the bounding window of
+//!    its visible candidates, the only part the draw walks;
 //! 4. **draw** — the filtering tiler (Fig. 12) over each polygon whose footprint meets a tagged
 //!    pixel: every tagged pixel it reaches and does not cull gets a [`Fragment`] (depth,
 //!    colour, `F`; masks and regions are recomputed from the polygon when needed, see
@@ -534,6 +535,9 @@ struct Band {
     pixels: Range<usize>,
     /// Of those, the ones whose footprint bounds meet a tagged pixel of the band.
     footprint: Vec<u32>,
+    /// Per polygon of `footprint`, the rows and columns of its visible candidates (count
+    /// pass): the draw pass walks only these.
+    visible: Vec<Window>,
     store: RecordStore,
     tiler: FilterTiler,
     fragments: u64,
@@ -559,6 +563,7 @@ impl Band {
             first,
             pixels,
             footprint,
+            visible: Vec::new(),
             store: RecordStore::new(records, mask_words),
             tiler: FilterTiler::new(),
             fragments: 0,
@@ -576,66 +581,77 @@ impl Band {
             let (store, first) = (&mut self.store, self.first);
             self.tiler
                 .rows_within(shared.r, &setup.points, w, self.rows.clone(), |row| {
-                    for i in row.interior.clone() {
-                        let index = row.y as usize * w as usize + i as usize;
-                        if let Some(rec) = shared.rank.record(index) {
-                            store.offer_cull(
-                                rec - first,
-                                setup.depth_range(poly, pixel_centre(i, row.y)).1,
-                            );
-                        }
-                    }
+                    let base = row.y as usize * w as usize;
+                    let pixels =
+                        base + row.interior.start as usize..base + row.interior.end as usize;
+                    shared.rank.for_each_in(pixels, |index, rec| {
+                        let i = (index - base) as u32;
+                        store.offer_cull(
+                            rec - first,
+                            setup.depth_range(poly, pixel_centre(i, row.y)).1,
+                        );
+                    });
                 });
         }
     }
 
-    /// Count pass: visible candidates per record, then the slots.
+    /// Count pass: visible candidates per record, then the slots; the culled candidates, and
+    /// per polygon the [`Window`] of its visible ones.
     fn count(&mut self, shared: &Shared<'_>, k: usize) {
         let mut counts = vec![0u32; self.store.records()];
         let w = shared.scene.width;
+        self.visible.clear();
         for &p in &self.footprint {
             let poly = &shared.scene.polygons[p as usize];
             let setup = shared.setup(p);
-            let (store, first) = (&self.store, self.first);
+            let (store, first, culls) = (&self.store, self.first, &mut self.culls);
+            let mut window = Window::EMPTY;
             self.tiler
                 .rows_within(shared.r, &setup.points, w, self.rows.clone(), |row| {
-                    for i in row.span.clone() {
-                        let index = row.y as usize * w as usize + i as usize;
-                        if let Some(rec) = shared.rank.record(index)
-                            && !store.is_hidden(
-                                rec - first,
-                                setup.depth_range(poly, pixel_centre(i, row.y)).0,
-                            )
-                        {
+                    let base = row.y as usize * w as usize;
+                    let pixels = base + row.span.start as usize..base + row.span.end as usize;
+                    shared.rank.for_each_in(pixels, |index, rec| {
+                        let i = (index - base) as u32;
+                        if store.is_hidden(
+                            rec - first,
+                            setup.depth_range(poly, pixel_centre(i, row.y)).0,
+                        ) {
+                            *culls += 1;
+                        } else {
                             counts[(rec - first) as usize] += 1;
+                            window.include(i, row.y);
                         }
-                    }
+                    });
                 });
+            self.visible.push(window);
         }
         self.store.allocate(&counts, k);
     }
 
     /// The filtering tiler (Fig. 12) at the band's tagged pixels: one fragment per visible
-    /// polygon and pixel.
+    /// polygon and pixel. Only each polygon's [`Window`] is walked: outside it every pixel
+    /// of the span is untagged or hidden.
     fn draw_fragments(&mut self, shared: &Shared<'_>, coverage: &Coverage) {
         let w = shared.scene.width;
-        for &p in &self.footprint {
+        for (&p, window) in self.footprint.iter().zip(&self.visible) {
+            if window.rows.is_empty() {
+                continue;
+            }
             let poly = &shared.scene.polygons[p as usize];
             let setup = shared.setup(p);
             let (store, first) = (&mut self.store, self.first);
-            let (fragments, culls) = (&mut self.fragments, &mut self.culls);
+            let fragments = &mut self.fragments;
             self.tiler
-                .rows_within(shared.r, &setup.points, w, self.rows.clone(), |row| {
-                    for i in row.span.clone() {
-                        let index = row.y as usize * w as usize + i as usize;
-                        let Some(rec) = shared.rank.record(index) else {
-                            continue;
-                        };
+                .rows_within(shared.r, &setup.points, w, window.rows.clone(), |row| {
+                    let base = row.y as usize * w as usize;
+                    let pixels = base + row.span.start.max(window.columns.start) as usize
+                        ..base + row.span.end.min(window.columns.end) as usize;
+                    shared.rank.for_each_in(pixels, |index, rec| {
+                        let i = (index - base) as u32;
                         let rec = rec - first;
                         let c = pixel_centre(i, row.y);
                         if store.is_hidden(rec, setup.depth_range(poly, c).0) {
-                            *culls += 1;
-                            continue;
+                            return;
                         }
                         let interior = row.interior.contains(&i);
                         let f = if interior {
@@ -644,7 +660,7 @@ impl Band {
                             coverage.eval_edges(row.edges(), c)
                         };
                         if f == 0.0 {
-                            continue;
+                            return;
                         }
                         *fragments += 1;
                         store.insert(
@@ -662,7 +678,7 @@ impl Band {
                             },
                             |frag, mask| shared.mask_of(frag, c, mask),
                         );
-                    }
+                    });
                 });
         }
     }
@@ -734,7 +750,38 @@ impl Band {
     /// Bytes held: the store and the list of polygons filtered here. (The bins of polygons
     /// by band, which the point sampler uses too, are not counted by either.)
     fn bytes(&self) -> usize {
-        self.store.bytes() + std::mem::size_of_val(self.footprint.as_slice())
+        self.store.bytes()
+            + std::mem::size_of_val(self.footprint.as_slice())
+            + std::mem::size_of_val(self.visible.as_slice())
+    }
+}
+
+/// The bounding rows and columns of a polygon's visible candidates in a band.
+#[derive(Clone, Debug)]
+struct Window {
+    rows: Range<u32>,
+    columns: Range<u32>,
+}
+
+impl Window {
+    const EMPTY: Window = Window {
+        rows: 0..0,
+        columns: 0..0,
+    };
+
+    /// Grows the window to hold pixel `(i, j)`; pixels come row by row, top to bottom.
+    #[inline]
+    fn include(&mut self, i: u32, j: u32) {
+        if self.rows.is_empty() {
+            *self = Window {
+                rows: j..j + 1,
+                columns: i..i + 1,
+            };
+        } else {
+            self.rows.end = j + 1;
+            self.columns.start = self.columns.start.min(i);
+            self.columns.end = self.columns.end.max(i + 1);
+        }
     }
 }
 

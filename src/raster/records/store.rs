@@ -131,6 +131,36 @@ impl PixelRank {
         })
     }
 
+    /// Calls `visit(index, record)` for the tagged pixels in `range`, ascending — what
+    /// [`Self::record`] gives pixel by pixel, by word operations (the records of successive
+    /// tagged pixels are successive).
+    #[inline]
+    pub fn for_each_in(
+        &self,
+        range: std::ops::Range<usize>,
+        mut visit: impl FnMut(usize, RecordId),
+    ) {
+        if range.is_empty() {
+            return;
+        }
+        let (k0, k1) = (range.start / 64, (range.end - 1) / 64);
+        let mut rec = self.before(range.start);
+        for k in k0..=k1 {
+            let mut w = self.words[k];
+            if k == k0 {
+                w &= u64::MAX << (range.start % 64);
+            }
+            if k == k1 && !range.end.is_multiple_of(64) {
+                w &= u64::MAX >> (64 - range.end % 64);
+            }
+            while w != 0 {
+                visit(k * 64 + w.trailing_zeros() as usize, rec);
+                w &= w - 1;
+                rec += 1;
+            }
+        }
+    }
+
     /// Whether pixel `index` is tagged.
     #[inline]
     pub fn is_tagged(&self, index: usize) -> bool {
@@ -361,7 +391,7 @@ mod tests {
     use super::*;
     use crate::rng::SplitMix64;
 
-    /// `before`, `pixels_in` and `any_in` against bit-by-bit twins on random bitmaps whose
+    /// `before`, `pixels_in`, `for_each_in` and `any_in` against bit-by-bit twins on random bitmaps whose
     /// widths are not multiples of 64.
     #[test]
     fn rank_queries_match_bit_by_bit_twins() {
@@ -383,6 +413,16 @@ mod tests {
             for (a, b) in [(0, len), (3, 200.min(len)), (len / 2, len), (5, 5)] {
                 let want: Vec<usize> = (a..b).filter(|&k| tags[k]).collect();
                 assert_eq!(rank.pixels_in(a..b).collect::<Vec<_>>(), want);
+            }
+            for _ in 0..400 {
+                let a = (rng.next_unit() * len as f64) as usize;
+                let b = (a + (rng.next_unit() * 150.0) as usize).min(len);
+                let want: Vec<(usize, RecordId)> = (a..b)
+                    .filter_map(|k| rank.record(k).map(|r| (k, r)))
+                    .collect();
+                let mut got = Vec::new();
+                rank.for_each_in(a..b, |k, r| got.push((k, r)));
+                assert_eq!(got, want, "{a}..{b}");
             }
             for _ in 0..400 {
                 let j0 = (rng.next_unit() * f64::from(height)) as u32;
