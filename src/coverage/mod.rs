@@ -32,6 +32,7 @@ pub mod mask;
 pub mod table;
 pub mod tiler;
 
+use std::borrow::Borrow;
 use std::fmt;
 use std::str::FromStr;
 
@@ -282,24 +283,28 @@ impl Coverage {
 
     /// `F(P, c)` from edge blocks of `P`: every edge of `P` whose `y`-range meets the
     /// footprint `[cy - r, cy + r]` must be among them; the others contribute nothing and may be
-    /// left out (the tiler passes only its queues).
-    pub fn eval_edges<I: IntoIterator<Item = EdgeBlock>>(&self, edges: I, center: DVec2) -> f64 {
+    /// left out (the tiler passes only its queues). Blocks by value or by reference.
+    pub fn eval_edges<I>(&self, edges: I, center: DVec2) -> f64
+    where
+        I: IntoIterator,
+        I::Item: Borrow<EdgeBlock>,
+    {
         match &self.kind {
             Kind::Exact => {
                 let mut acc = 0.0;
                 for e in edges {
-                    acc += exact::edge_term(self.filter, &e, center);
+                    acc += exact::edge_term(self.filter, e.borrow(), center);
                 }
                 acc
             }
             Kind::Table(t) => {
                 let mut acc = 0.0;
                 for e in edges {
-                    acc += t.edge_term(&e, center);
+                    acc += t.edge_term(e.borrow(), center);
                 }
                 acc
             }
-            Kind::Mask(m) => m.coverage_of_edges(edges, center),
+            Kind::Mask(m) => m.coverage_of_edges(edges.into_iter().map(|e| *e.borrow()), center),
         }
     }
 }

@@ -100,7 +100,7 @@ impl FilterTiler {
                     emit(i, row.y, 1.0);
                     continue;
                 }
-                let f = coverage.eval_edges(row.edges(), DVec2::new(i as f64 + 0.5, cy));
+                let f = coverage.eval_edges(row.edge_blocks(), DVec2::new(i as f64 + 0.5, cy));
                 if f != 0.0 {
                     emit(i, row.y, f);
                 }
@@ -248,7 +248,13 @@ impl Row<'_> {
     /// The edge blocks whose `y`-range meets this row's footprint band: the only edges that
     /// contribute to `F` here.
     pub fn edges(&self) -> impl Iterator<Item = EdgeBlock> + '_ {
-        self.left.iter().chain(self.right).copied()
+        self.edge_blocks().copied()
+    }
+
+    /// [`Self::edges`] by reference, for [`Coverage::eval_edges`] (copying blocks out of an
+    /// iterator costs more than the edge term in the draw pass).
+    pub fn edge_blocks(&self) -> impl Iterator<Item = &EdgeBlock> + '_ {
+        self.left.iter().chain(self.right)
     }
 }
 

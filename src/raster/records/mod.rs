@@ -657,7 +657,7 @@ impl Band {
                         let f = if interior {
                             1.0
                         } else {
-                            coverage.eval_edges(row.edges(), c)
+                            coverage.eval_edges(row.edge_blocks(), c)
                         };
                         if f == 0.0 {
                             return;

@@ -280,6 +280,7 @@ impl RecordStore {
     /// [`Fragment::order`]; when they are full, the farther of the farthest kept fragment and
     /// the new one is folded into the tail, its mask written by `mask_of` (only records that
     /// overflow ever call it).
+    #[inline]
     pub fn insert(
         &mut self,
         r: RecordId,
