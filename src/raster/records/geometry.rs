@@ -266,7 +266,8 @@ pub fn visible_weights<'s>(
         return Err(Fallback::MaskOnly);
     }
     let r = filter.radius();
-    let footprint = clip::rect(center.x - r, center.y - r, center.x + r, center.y + r);
+    let (lo, hi) = (center - r, center + r);
+    let footprint = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];
 
     // Regions R_j = Φ ∩ planes, and their bounds.
     s.region.clear();
@@ -340,6 +341,15 @@ pub fn visible_weights<'s>(
         let (r0, r1) = (s.region_start[j], s.region_start[j + 1]);
         if r1 - r0 < 3 {
             s.weights.push(0.0);
+            continue;
+        }
+        // Nothing nearer overlaps: the fragment keeps its F (as `touched` false would).
+        let overlapped = (0..n).any(|i| {
+            s.relation[i * n + j] != Relation::None
+                && s.region_start[i + 1] - s.region_start[i] >= 3
+        });
+        if !overlapped {
+            s.weights.push(f64::from(fragments[j].coverage));
             continue;
         }
         let mut first = s.take();
