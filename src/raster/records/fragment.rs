@@ -30,6 +30,14 @@ pub struct Fragment {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub struct OrderKey(u32, u64);
 
+impl OrderKey {
+    /// The key of a fragment of depth `depth` and tie key `tie`.
+    #[inline]
+    pub fn new(depth: f32, tie: u64) -> Self {
+        OrderKey(ordered_bits(depth), tie)
+    }
+}
+
 /// Maps an `f32` to a `u32` whose unsigned order is the float's total order.
 #[inline]
 pub fn ordered_bits(v: f32) -> u32 {
@@ -41,7 +49,7 @@ impl Fragment {
     /// The record's sort key.
     #[inline]
     pub fn order(&self) -> OrderKey {
-        OrderKey(ordered_bits(self.depth), self.tie)
+        OrderKey::new(self.depth, self.tie)
     }
 
     /// Depth at offset `(dx, dy)` from the pixel centre.

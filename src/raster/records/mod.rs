@@ -36,7 +36,7 @@ use std::ops::Range;
 use glam::DVec2;
 use rayon::prelude::*;
 
-use self::fragment::{Fragment, ordered_bits};
+use self::fragment::{Fragment, OrderKey, ordered_bits};
 use self::geometry::{FragmentGeometry, GeometryScratch, edge_planes};
 use self::resolve::{SampleWeights, Scratch};
 use self::store::{PixelRank, RecordId, RecordStore};
@@ -663,10 +663,12 @@ impl Band {
                             return;
                         }
                         *fragments += 1;
+                        let depth = poly.depth.at(c.x, c.y) as f32;
                         store.insert(
                             rec,
-                            Fragment {
-                                depth: poly.depth.at(c.x, c.y) as f32,
+                            OrderKey::new(depth, setup.tie),
+                            || Fragment {
+                                depth,
                                 dz_dx: setup.dz.0 as f32,
                                 dz_dy: setup.dz.1 as f32,
                                 tie: setup.tie,

@@ -24,7 +24,7 @@
 use bitvec::vec::BitVec;
 use glam::Vec3;
 
-use super::fragment::{FixedSum, Fragment};
+use super::fragment::{FixedSum, Fragment, OrderKey};
 
 /// Index of a record (the rank of its pixel among the tagged pixels).
 pub type RecordId = u32;
@@ -276,15 +276,18 @@ impl RecordStore {
         self.fragments = vec![Fragment::default(); acc as usize];
     }
 
-    /// Draw pass: adds a visible fragment to record `r`. The kept slots stay sorted by
-    /// [`Fragment::order`]; when they are full, the farther of the farthest kept fragment and
-    /// the new one is folded into the tail, its mask written by `mask_of` (only records that
-    /// overflow ever call it).
+    /// Draw pass: adds a visible fragment to record `r`: `make()`, whose [`Fragment::order`]
+    /// is `order`. The kept slots stay sorted by that order; when they are full, the farther
+    /// of the farthest kept fragment and the new one is folded into the tail, its mask written
+    /// by `mask_of` (only records that overflow ever call it). `make` runs once, where its
+    /// fragment goes: built in place, a kept fragment is not copied through the stack (which
+    /// stalled the draw pass on store forwarding).
     #[inline]
     pub fn insert(
         &mut self,
         r: RecordId,
-        frag: Fragment,
+        order: OrderKey,
+        make: impl FnOnce() -> Fragment,
         mut mask_of: impl FnMut(&Fragment, &mut [u64]),
     ) {
         let r = r as usize;
@@ -293,7 +296,9 @@ impl RecordStore {
         let len = self.len[r] as usize;
         let last = start + cap.saturating_sub(1);
         if len == cap {
-            if cap == 0 || self.fragments[last].order() <= frag.order() {
+            if cap == 0 || self.fragments[last].order() <= order {
+                let frag = make();
+                debug_assert!(frag.order() == order);
                 self.fold(r, &frag, &mut mask_of);
                 return;
             }
@@ -304,11 +309,12 @@ impl RecordStore {
         }
         let len = self.len[r] as usize;
         let mut pos = len;
-        while pos > 0 && self.fragments[start + pos - 1].order() > frag.order() {
+        while pos > 0 && self.fragments[start + pos - 1].order() > order {
             self.fragments[start + pos] = self.fragments[start + pos - 1];
             pos -= 1;
         }
-        self.fragments[start + pos] = frag;
+        self.fragments[start + pos] = make();
+        debug_assert!(self.fragments[start + pos].order() == order);
         self.len[r] += 1;
     }
 
