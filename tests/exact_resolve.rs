@@ -315,6 +315,47 @@ proptest! {
     }
 
     #[test]
+    fn visible_weights_shortcut_equals_the_plain_path(s in triangles(1..=6), fi in 0usize..3) {
+        use prefilter::coverage::exact::coverage;
+        use prefilter::raster::records::fragment::Fragment;
+        use prefilter::raster::records::geometry::{
+            DEFAULT_PIECE_BUDGET, FragmentGeometry, GeometryScratch, edge_planes,
+            visible_weights, visible_weights_plain,
+        };
+        let f = FILTERS[fi];
+        let budget = DEFAULT_PIECE_BUDGET as usize;
+        let (mut a, mut b) = (GeometryScratch::default(), GeometryScratch::default());
+        let mut order: Vec<usize> = (0..s.polygons.len()).collect();
+        order.sort_by(|&a, &b| s.polygons[a].depth.c.total_cmp(&s.polygons[b].depth.c));
+        for j in 0..8 {
+            for i in 0..8 {
+                let c = DVec2::new(i as f64 + 0.25 * j as f64, j as f64 + 0.5);
+                let (mut frags, mut geos) = (vec![], vec![]);
+                for &k in &order {
+                    let p = &s.polygons[k];
+                    let pts = p.point_vec();
+                    frags.push(Fragment {
+                        depth: p.depth.c as f32,
+                        tie: k as u64,
+                        coverage: coverage(&pts, f, c) as f32,
+                        color: p.color.at(c.x, c.y),
+                        ..Fragment::default()
+                    });
+                    geos.push(FragmentGeometry::new(&pts, &edge_planes(&pts), p.depth, c, f.radius()));
+                }
+                let mut cases: Vec<std::ops::Range<usize>> = (0..frags.len()).map(|k| k..k + 1).collect();
+                cases.push(0..frags.len());
+                for range in cases {
+                    let (fr, ge) = (&frags[range.clone()], &geos[range]);
+                    let fast = visible_weights(fr, ge, f, c, budget, &mut a).map(|w| w.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+                    let plain = visible_weights_plain(fr, ge, f, c, budget, &mut b).map(|w| w.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+                    prop_assert_eq!(fast, plain, "pixel {:?}, {:?}", c, ge);
+                }
+            }
+        }
+    }
+
+    #[test]
     fn any_polygon_order_gives_the_same_image(seed in 0u64..1000, which in 0usize..4) {
         let s = match which {
             0 => screen("deep-stack", 32, 32),

@@ -250,9 +250,38 @@ impl GeometryScratch {
 }
 
 /// The filter weight of the visible region of each fragment of a record (`fragments` sorted
-/// nearest first, `geometry` beside them), with the footprint of `filter` at `center`. At most
-/// `budget` pieces are made.
+/// nearest first, `geometry` beside them, built for this footprint), with the footprint of
+/// `filter` at `center`. At most `budget` pieces are made.
+///
+/// A lone fragment with at most one half-plane takes a shortcut to the weights of
+/// [`visible_weights_plain`]: nothing can hide it, and its region has area — the footprint
+/// itself, or the footprint cut by a line that [`FragmentGeometry::new`] saw with corners
+/// strictly on both sides, which leaves the clip at least three vertices — so it keeps its `F`.
 pub fn visible_weights<'s>(
+    fragments: &[Fragment],
+    geometry: &[FragmentGeometry],
+    filter: Filter,
+    center: DVec2,
+    budget: usize,
+    s: &'s mut GeometryScratch,
+) -> Result<&'s [f64], Fallback> {
+    if let ([f], [g]) = (fragments, geometry)
+        && !g.is_mask_only()
+        && g.planes().len() <= 1
+    {
+        s.weights.clear();
+        s.weights.push(if g.is_empty() {
+            0.0
+        } else {
+            f64::from(f.coverage)
+        });
+        return Ok(&s.weights);
+    }
+    visible_weights_plain(fragments, geometry, filter, center, budget, s)
+}
+
+/// [`visible_weights`] without the shortcut: every region clipped, every pair related.
+pub fn visible_weights_plain<'s>(
     fragments: &[Fragment],
     geometry: &[FragmentGeometry],
     filter: Filter,
