@@ -493,6 +493,7 @@ impl<'a> Shared<'a> {
     }
 
     /// The geometric region of `frag` at the pixel centred on `c`.
+    #[inline]
     fn geometry_of(&self, frag: &Fragment, c: DVec2) -> FragmentGeometry {
         let poly = &self.scene.polygons[frag.polygon as usize];
         let setup = self.setup(frag.polygon);
@@ -707,8 +708,11 @@ impl Band {
             let local = k - self.pixels.start;
             let mut have_masks = false;
             if options.resolve == ResolveMode::Geometry {
-                regions.clear();
-                regions.extend(frags.iter().map(|f| shared.geometry_of(f, c)));
+                // Written in place: collected, each region went through the stack.
+                regions.resize(frags.len(), FragmentGeometry::default());
+                for (g, f) in regions.iter_mut().zip(frags) {
+                    *g = shared.geometry_of(f, c);
+                }
                 if tail.is_some() {
                     shared.masks_of(frags, c, &mut frag_masks);
                     have_masks = true;
