@@ -135,15 +135,26 @@ impl FragmentGeometry {
         center: DVec2,
         r: f64,
     ) -> Self {
-        let mut g = Self {
-            depth,
-            ..Self::default()
-        };
+        let mut g = Self::default();
+        g.set(points, planes, depth, center, r);
+        g
+    }
+
+    /// [`Self::new`] in place (the resolve fills its buffer so, without a copy).
+    pub fn set(
+        &mut self,
+        points: &[DVec2],
+        planes: &[HalfPlane],
+        depth: Plane,
+        center: DVec2,
+        r: f64,
+    ) {
+        self.set_full(depth);
         let (lo, hi) = (center - r, center + r);
         let (plo, phi) = bounds(points);
         if phi.x <= lo.x || plo.x >= hi.x || phi.y <= lo.y || plo.y >= hi.y {
-            g.len = EMPTY;
-            return g;
+            self.len = EMPTY;
+            return;
         }
         let corners = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];
         let n = points.len();
@@ -155,33 +166,31 @@ impl FragmentGeometry {
                 above |= e > 0.0;
             }
             if !below {
-                g.len = EMPTY;
-                return g;
+                self.len = EMPTY;
+                return;
             }
             let (a, b) = (points[i], points[(i + 1) % n]);
             let (emin, emax) = (a.min(b), a.max(b));
             if !above || emax.x < lo.x || emin.x > hi.x || emax.y < lo.y || emin.y > hi.y {
                 continue;
             }
-            if g.len == MASK_ONLY {
+            if self.len == MASK_ONLY {
                 continue; // still checking for emptiness
             }
-            if g.len as usize == MAX_PLANES {
-                g.len = MASK_ONLY;
+            if self.len as usize == MAX_PLANES {
+                self.len = MASK_ONLY;
                 continue;
             }
-            g.planes[g.len as usize] = *h;
-            g.len += 1;
+            self.planes[self.len as usize] = *h;
+            self.len += 1;
         }
-        g
     }
 
-    /// A fragment covering the whole footprint (no half-planes).
-    pub fn full(depth: Plane) -> Self {
-        Self {
-            depth,
-            ..Self::default()
-        }
+    /// Makes this a fragment covering the whole footprint (no half-planes).
+    pub fn set_full(&mut self, depth: Plane) {
+        self.depth = depth;
+        self.planes = [NO_PLANE; MAX_PLANES];
+        self.len = 0;
     }
 
     /// True when the polygon had more crossing edges than [`MAX_PLANES`].

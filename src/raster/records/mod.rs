@@ -492,16 +492,16 @@ impl<'a> Shared<'a> {
         }
     }
 
-    /// The geometric region of `frag` at the pixel centred on `c`.
+    /// The geometric region of `frag` at the pixel centred on `c`, into `out`.
     #[inline]
-    fn geometry_of(&self, frag: &Fragment, c: DVec2) -> FragmentGeometry {
+    fn geometry_into(&self, frag: &Fragment, c: DVec2, out: &mut FragmentGeometry) {
         let poly = &self.scene.polygons[frag.polygon as usize];
         let setup = self.setup(frag.polygon);
         let depth = setup.depth_plane(poly, c);
         if frag.full {
-            FragmentGeometry::full(depth)
+            out.set_full(depth);
         } else {
-            FragmentGeometry::new(&setup.points, &setup.planes, depth, c, self.r)
+            out.set(&setup.points, &setup.planes, depth, c, self.r);
         }
     }
 
@@ -708,10 +708,10 @@ impl Band {
             let local = k - self.pixels.start;
             let mut have_masks = false;
             if options.resolve == ResolveMode::Geometry {
-                // Written in place: collected, each region went through the stack.
+                // Written in place: returned, each region went through the stack.
                 regions.resize(frags.len(), FragmentGeometry::default());
                 for (g, f) in regions.iter_mut().zip(frags) {
-                    *g = shared.geometry_of(f, c);
+                    shared.geometry_into(f, c, g);
                 }
                 if tail.is_some() {
                     shared.masks_of(frags, c, &mut frag_masks);
