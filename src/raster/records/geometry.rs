@@ -135,15 +135,26 @@ impl FragmentGeometry {
         center: DVec2,
         r: f64,
     ) -> Self {
-        let mut g = Self {
-            depth,
-            ..Self::default()
-        };
+        let mut g = Self::default();
+        g.set(points, planes, depth, center, r);
+        g
+    }
+
+    /// [`Self::new`] in place (the resolve fills its buffer so, without a copy).
+    pub fn set(
+        &mut self,
+        points: &[DVec2],
+        planes: &[HalfPlane],
+        depth: Plane,
+        center: DVec2,
+        r: f64,
+    ) {
+        self.set_full(depth);
         let (lo, hi) = (center - r, center + r);
         let (plo, phi) = bounds(points);
         if phi.x <= lo.x || plo.x >= hi.x || phi.y <= lo.y || plo.y >= hi.y {
-            g.len = EMPTY;
-            return g;
+            self.len = EMPTY;
+            return;
         }
         let corners = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];
         let n = points.len();
@@ -155,33 +166,31 @@ impl FragmentGeometry {
                 above |= e > 0.0;
             }
             if !below {
-                g.len = EMPTY;
-                return g;
+                self.len = EMPTY;
+                return;
             }
             let (a, b) = (points[i], points[(i + 1) % n]);
             let (emin, emax) = (a.min(b), a.max(b));
             if !above || emax.x < lo.x || emin.x > hi.x || emax.y < lo.y || emin.y > hi.y {
                 continue;
             }
-            if g.len == MASK_ONLY {
+            if self.len == MASK_ONLY {
                 continue; // still checking for emptiness
             }
-            if g.len as usize == MAX_PLANES {
-                g.len = MASK_ONLY;
+            if self.len as usize == MAX_PLANES {
+                self.len = MASK_ONLY;
                 continue;
             }
-            g.planes[g.len as usize] = *h;
-            g.len += 1;
+            self.planes[self.len as usize] = *h;
+            self.len += 1;
         }
-        g
     }
 
-    /// A fragment covering the whole footprint (no half-planes).
-    pub fn full(depth: Plane) -> Self {
-        Self {
-            depth,
-            ..Self::default()
-        }
+    /// Makes this a fragment covering the whole footprint (no half-planes).
+    pub fn set_full(&mut self, depth: Plane) {
+        self.depth = depth;
+        self.planes = [NO_PLANE; MAX_PLANES];
+        self.len = 0;
     }
 
     /// True when the polygon had more crossing edges than [`MAX_PLANES`].
@@ -250,9 +259,38 @@ impl GeometryScratch {
 }
 
 /// The filter weight of the visible region of each fragment of a record (`fragments` sorted
-/// nearest first, `geometry` beside them), with the footprint of `filter` at `center`. At most
-/// `budget` pieces are made.
+/// nearest first, `geometry` beside them, built for this footprint), with the footprint of
+/// `filter` at `center`. At most `budget` pieces are made.
+///
+/// A lone fragment with at most one half-plane takes a shortcut to the weights of
+/// [`visible_weights_plain`]: nothing can hide it, and its region has area — the footprint
+/// itself, or the footprint cut by a line that [`FragmentGeometry::new`] saw with corners
+/// strictly on both sides, which leaves the clip at least three vertices — so it keeps its `F`.
 pub fn visible_weights<'s>(
+    fragments: &[Fragment],
+    geometry: &[FragmentGeometry],
+    filter: Filter,
+    center: DVec2,
+    budget: usize,
+    s: &'s mut GeometryScratch,
+) -> Result<&'s [f64], Fallback> {
+    if let ([f], [g]) = (fragments, geometry)
+        && !g.is_mask_only()
+        && g.planes().len() <= 1
+    {
+        s.weights.clear();
+        s.weights.push(if g.is_empty() {
+            0.0
+        } else {
+            f64::from(f.coverage)
+        });
+        return Ok(&s.weights);
+    }
+    visible_weights_plain(fragments, geometry, filter, center, budget, s)
+}
+
+/// [`visible_weights`] without the shortcut: every region clipped, every pair related.
+pub fn visible_weights_plain<'s>(
     fragments: &[Fragment],
     geometry: &[FragmentGeometry],
     filter: Filter,
@@ -266,7 +304,8 @@ pub fn visible_weights<'s>(
         return Err(Fallback::MaskOnly);
     }
     let r = filter.radius();
-    let footprint = clip::rect(center.x - r, center.y - r, center.x + r, center.y + r);
+    let (lo, hi) = (center - r, center + r);
+    let footprint = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];
 
     // Regions R_j = Φ ∩ planes, and their bounds.
     s.region.clear();
@@ -340,6 +379,15 @@ pub fn visible_weights<'s>(
         let (r0, r1) = (s.region_start[j], s.region_start[j + 1]);
         if r1 - r0 < 3 {
             s.weights.push(0.0);
+            continue;
+        }
+        // Nothing nearer overlaps: the fragment keeps its F (as `touched` false would).
+        let overlapped = (0..n).any(|i| {
+            s.relation[i * n + j] != Relation::None
+                && s.region_start[i + 1] - s.region_start[i] >= 3
+        });
+        if !overlapped {
+            s.weights.push(f64::from(fragments[j].coverage));
             continue;
         }
         let mut first = s.take();

@@ -24,7 +24,7 @@
 use bitvec::vec::BitVec;
 use glam::Vec3;
 
-use super::fragment::{FixedSum, Fragment};
+use super::fragment::{FixedSum, Fragment, OrderKey};
 
 /// Index of a record (the rank of its pixel among the tagged pixels).
 pub type RecordId = u32;
@@ -129,6 +129,36 @@ impl PixelRank {
                 w != 0
             })
         })
+    }
+
+    /// Calls `visit(index, record)` for the tagged pixels in `range`, ascending — what
+    /// [`Self::record`] gives pixel by pixel, by word operations (the records of successive
+    /// tagged pixels are successive).
+    #[inline]
+    pub fn for_each_in(
+        &self,
+        range: std::ops::Range<usize>,
+        mut visit: impl FnMut(usize, RecordId),
+    ) {
+        if range.is_empty() {
+            return;
+        }
+        let (k0, k1) = (range.start / 64, (range.end - 1) / 64);
+        let mut rec = self.before(range.start);
+        for k in k0..=k1 {
+            let mut w = self.words[k];
+            if k == k0 {
+                w &= u64::MAX << (range.start % 64);
+            }
+            if k == k1 && !range.end.is_multiple_of(64) {
+                w &= u64::MAX >> (64 - range.end % 64);
+            }
+            while w != 0 {
+                visit(k * 64 + w.trailing_zeros() as usize, rec);
+                w &= w - 1;
+                rec += 1;
+            }
+        }
     }
 
     /// Whether pixel `index` is tagged.
@@ -246,14 +276,18 @@ impl RecordStore {
         self.fragments = vec![Fragment::default(); acc as usize];
     }
 
-    /// Draw pass: adds a visible fragment to record `r`. The kept slots stay sorted by
-    /// [`Fragment::order`]; when they are full, the farther of the farthest kept fragment and
-    /// the new one is folded into the tail, its mask written by `mask_of` (only records that
-    /// overflow ever call it).
+    /// Draw pass: adds a visible fragment to record `r`: `make()`, whose [`Fragment::order`]
+    /// is `order`. The kept slots stay sorted by that order; when they are full, the farther
+    /// of the farthest kept fragment and the new one is folded into the tail, its mask written
+    /// by `mask_of` (only records that overflow ever call it). `make` runs once, where its
+    /// fragment goes: built in place, a kept fragment is not copied through the stack (which
+    /// stalled the draw pass on store forwarding).
+    #[inline]
     pub fn insert(
         &mut self,
         r: RecordId,
-        frag: Fragment,
+        order: OrderKey,
+        make: impl FnOnce() -> Fragment,
         mut mask_of: impl FnMut(&Fragment, &mut [u64]),
     ) {
         let r = r as usize;
@@ -262,7 +296,9 @@ impl RecordStore {
         let len = self.len[r] as usize;
         let last = start + cap.saturating_sub(1);
         if len == cap {
-            if cap == 0 || self.fragments[last].order() <= frag.order() {
+            if cap == 0 || self.fragments[last].order() <= order {
+                let frag = make();
+                debug_assert!(frag.order() == order);
                 self.fold(r, &frag, &mut mask_of);
                 return;
             }
@@ -273,11 +309,12 @@ impl RecordStore {
         }
         let len = self.len[r] as usize;
         let mut pos = len;
-        while pos > 0 && self.fragments[start + pos - 1].order() > frag.order() {
+        while pos > 0 && self.fragments[start + pos - 1].order() > order {
             self.fragments[start + pos] = self.fragments[start + pos - 1];
             pos -= 1;
         }
-        self.fragments[start + pos] = frag;
+        self.fragments[start + pos] = make();
+        debug_assert!(self.fragments[start + pos].order() == order);
         self.len[r] += 1;
     }
 
@@ -361,7 +398,7 @@ mod tests {
     use super::*;
     use crate::rng::SplitMix64;
 
-    /// `before`, `pixels_in` and `any_in` against bit-by-bit twins on random bitmaps whose
+    /// `before`, `pixels_in`, `for_each_in` and `any_in` against bit-by-bit twins on random bitmaps whose
     /// widths are not multiples of 64.
     #[test]
     fn rank_queries_match_bit_by_bit_twins() {
@@ -383,6 +420,16 @@ mod tests {
             for (a, b) in [(0, len), (3, 200.min(len)), (len / 2, len), (5, 5)] {
                 let want: Vec<usize> = (a..b).filter(|&k| tags[k]).collect();
                 assert_eq!(rank.pixels_in(a..b).collect::<Vec<_>>(), want);
+            }
+            for _ in 0..400 {
+                let a = (rng.next_unit() * len as f64) as usize;
+                let b = (a + (rng.next_unit() * 150.0) as usize).min(len);
+                let want: Vec<(usize, RecordId)> = (a..b)
+                    .filter_map(|k| rank.record(k).map(|r| (k, r)))
+                    .collect();
+                let mut got = Vec::new();
+                rank.for_each_in(a..b, |k, r| got.push((k, r)));
+                assert_eq!(got, want, "{a}..{b}");
             }
             for _ in 0..400 {
                 let j0 = (rng.next_unit() * f64::from(height)) as u32;
