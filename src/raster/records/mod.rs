@@ -871,7 +871,9 @@ impl TaggedBlocks {
 
 /// Crow's conventional tiler into the z-buffer at every pixel centre of the band `rows`, for
 /// the band's `polygons`; `color` and `depth` are the band's rows. Equal depths go to the
-/// smaller polygon-derived key ([`tie_key`]), so the result does not depend on the order.
+/// smaller polygon-derived key ([`tie_key`], its low 32 bits), so the result does not depend
+/// on the order. A depth entry is the `f32` depth's [`ordered_bits`] above the polygon's
+/// index (all ones: empty); a tie key is computed only when two depths are equal.
 fn draw_samples(
     scene: &ScreenScene,
     rows: Range<u32>,
@@ -882,9 +884,13 @@ fn draw_samples(
     let w = scene.width as usize;
     let first = rows.start as usize * w;
     let lattice = SampleLattice::pixel_centres(scene.width, scene.height);
+    let tie_of = |entry: u64| match entry as u32 {
+        u32::MAX => u32::MAX,
+        p => tie_key(&scene.polygons[p as usize]) as u32,
+    };
     for &p in polygons {
         let poly = &scene.polygons[p as usize];
-        let tie = tie_key(poly) as u32 as u64;
+        let mut tie = None;
         walk(poly, &lattice, |span| {
             if !rows.contains(&span.row) {
                 return;
@@ -893,9 +899,13 @@ fn draw_samples(
             for i in span.start..span.end {
                 let k = row + i as usize;
                 let x = lattice.x(i);
-                let key = u64::from(ordered_bits(poly.depth.at(x, span.y) as f32)) << 32 | tie;
-                if key < depth[k] {
-                    depth[k] = key;
+                let z = u64::from(ordered_bits(poly.depth.at(x, span.y) as f32));
+                let held = depth[k] >> 32;
+                if z < held
+                    || z == held
+                        && *tie.get_or_insert_with(|| tie_key(poly) as u32) < tie_of(depth[k])
+                {
+                    depth[k] = z << 32 | u64::from(p);
                     color[k] = poly.color.at(x, span.y);
                 }
             }
@@ -912,6 +922,41 @@ fn pixel_centre(i: u32, j: u32) -> DVec2 {
 mod tests {
     use super::*;
     use bitvec::vec::BitVec;
+
+    #[test]
+    fn equal_depths_go_to_the_smaller_tie_key_in_either_order() {
+        use glam::Vec3;
+        let squares = [
+            (
+                crate::geometry::clip::rect(2.25, 2.25, 20.75, 20.75),
+                Vec3::X,
+            ),
+            (
+                crate::geometry::clip::rect(8.25, 8.25, 29.75, 29.75),
+                Vec3::Y,
+            ),
+        ];
+        let scene_in = |order: [usize; 2]| {
+            let mut s = ScreenScene::new(32, 32, Vec3::ZERO);
+            for k in order {
+                s.push_flat(&squares[k].0, 0.5, squares[k].1).unwrap();
+            }
+            s
+        };
+        let (a, b) = (scene_in([0, 1]), scene_in([1, 0]));
+        let winner = if tie_key(&a.polygons[0]) as u32 <= tie_key(&a.polygons[1]) as u32 {
+            squares[0].1
+        } else {
+            squares[1].1
+        };
+        let (ra, rb) = (
+            RecordsOptions::DEFAULT.render(&a, Filter::Box),
+            RecordsOptions::DEFAULT.render(&b, Filter::Box),
+        );
+        assert_eq!(ra.image.pixels, rb.image.pixels);
+        // An untagged pixel of the overlap, far from every edge: the z-buffer's choice.
+        assert_eq!(ra.image.get(14, 14), winner);
+    }
 
     #[test]
     fn tagged_blocks_answer_for_the_whole_blocks() {
