@@ -29,7 +29,7 @@
 //!    with `f = 1/tan(yfov/2)` and `aspect` from the camera or `W/H`; orthographic
 //!    `px = W/2 + W/(2·xmag) · X`, `py = H/2 − H/(2·ymag) · Y`. These are
 //!    `((x_ndc + 1)/2 · W, (1 − y_ndc)/2 · H)` written so that
-//!    [`Camera::pixel_orthographic`] maps world `(X, Y)` to `(X + W/2, H/2 − Y)` exactly.
+//!    [`Camera::pixel_orthographic`](crate::scene::Camera::pixel_orthographic) maps world `(X, Y)` to `(X + W/2, H/2 − Y)` exactly.
 //!    Depth (smaller nearer, affine in `(x, y)` over a planar polygon): perspective
 //!    `z = zfar(d − znear)/(d(zfar − znear))`, infinite `z = 1 − znear/d`, orthographic
 //!    `z = (d − znear)/(zfar − znear)`. An orthographic camera without `zfar` normalises depth
@@ -64,7 +64,7 @@
 //! `aspect`, `xmag`, `ymag`, perspective `znear ≤ 0`) counts every polygon `degenerate`, and an
 //! empty depth range (`zfar ≤ znear`) counts every polygon `outside_depth_range`.
 //!
-//! Scratch buffers live in one [`Projector`] per call and are reused for every polygon: the only
+//! Scratch buffers live in one `Projector` per call and are reused for every polygon: the only
 //! per-polygon allocation is the output vertex list.
 
 use glam::{DMat4, DVec2, DVec3, Vec3};

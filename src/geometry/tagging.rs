@@ -22,8 +22,8 @@
 //! operations, in parallel bands of the bitmap. Everything is combined in a fixed order, and
 //! marking is an OR, so the result does not depend on the number of threads. Floors and
 //! ceilings are taken with integer casts (`floor_i64`): the baseline x86-64 target calls
-//! libm for `f64::floor`. On `mesh-field` the whole tag phase went from about 315 ms to
-//! about 85 ms on one thread (55 ms on two), on `layers-20k` from 75 ms to 45 ms (21 ms).
+//! libm for `f64::floor`. On `mesh-field` the whole tag phase (adjacency and tags) went from
+//! about 315 ms to about 55 ms on one thread, on `layers-20k` from 75 ms to 33 ms.
 
 use bitvec::vec::BitVec;
 use glam::DVec2;

@@ -2,7 +2,7 @@
 //! pixel centre `(i + ½, j + ½)`, the colour of the nearest polygon there, the background where
 //! none is. This is the aliased baseline every other method is measured against.
 //!
-//! Each polygon is walked by [`edges::walk`](super::edges::walk) over the pixel-centre lattice
+//! Each polygon is walked by [`edges::walk`] over the pixel-centre lattice
 //! with the top-left fill rule, and its depth and colour planes are evaluated per sample by the
 //! [`ShaderInterpolator`]. The depth test compares a [`DepthKey`]: the depth rounded to `f32`
 //! in the high 32 bits and the polygon id in the low 32, so a single integer comparison decides

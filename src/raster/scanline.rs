@@ -1,5 +1,5 @@
 //! The single-pass scanning algorithm (DESIGN §7, "scanline"): the one hidden-surface class
-//! that, as Crow says, "make[s] all necessary information simultaneously available", so it
+//! that, as Crow says, "make\[s\] all necessary information simultaneously available", so it
 //! gives a correct intensity at every sample — here it is the benchmark the records method is
 //! measured against.
 //!

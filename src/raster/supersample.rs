@@ -34,7 +34,7 @@
 //! worst pixel 0.235, 0.099, 0.038, 0.013 (about 1/N, the error of an edge along a sample row).
 //!
 //! **Parallel bands**, as in the point sampler: polygons are binned by bands of
-//! [`BAND_ROWS`](super::point::BAND_ROWS) pixel rows, the bands are drawn in parallel, each
+//! [`BAND_ROWS`] pixel rows, the bands are drawn in parallel, each
 //! keeping the spans whose sub-samples belong to its pixel rows (the walk itself is the
 //! unbanded one), and the down-filter runs in parallel over output rows once every band is
 //! drawn. Nothing depends on the band split or the thread count: the image is bit-identical

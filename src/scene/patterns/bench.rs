@@ -92,7 +92,7 @@ pub fn field_grid_with(width: u32, height: u32, triangles: f64) -> (u32, u32) {
 /// `mesh-field`: a height field over the whole image and beyond it by
 /// [`FIELD_MARGIN_CELLS`], a grid of [`field_grid`] square-ish cells, each split into two
 /// triangles on shared vertex indices (one mesh, so the surface is continuous). The height is
-/// three plane waves ([`height`]) whose lengths are fixed in pixels, so that a larger image
+/// three plane waves (`height`) whose lengths are fixed in pixels, so that a larger image
 /// shows more of the same landscape at the same density of triangles; screen depth
 /// `z = 0.5 + ρ h / 2000` (relief `ρ =` [`FIELD_RELIEF`] px); per-vertex normals are the
 /// analytic ones of the surface in world space and per-vertex colours run from moss green
