@@ -639,16 +639,21 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, D
     let found: Vec<Vec<(DVec2, DVec2)>> = (0..tiles)
         .into_par_iter()
         .map_init(
-            || (Vec::new(), Vec::new(), Vec::new()),
-            |(order, a_pts, b_pts), t| {
+            || (Vec::new(), Vec::new(), Vec::new(), Vec::new()),
+            |(keys, order, a_pts, b_pts), t| {
                 let (tx, ty) = (t % tiles_x, t / tiles_x);
                 let bin = &binned[start[t] as usize..start[t + 1] as usize];
                 let mut out = Vec::new();
+                // By left side (in `f64::total_cmp`'s order), then index: sorted as small
+                // integer pairs, then gathered.
+                keys.clear();
+                keys.extend(
+                    bin.iter()
+                        .map(|&k| (total_order_key(shapes[k as usize].bounds[0]), k)),
+                );
+                keys.sort_unstable();
                 order.clear();
-                order.extend(bin.iter().map(|&k| (shapes[k as usize].bounds, k)));
-                order.sort_unstable_by(|x: &([f64; 6], u32), y| {
-                    x.0[0].total_cmp(&y.0[0]).then(x.1.cmp(&y.1))
-                });
+                order.extend(keys.iter().map(|&(_, k)| (shapes[k as usize].bounds, k)));
                 for (n, (bi, i)) in order.iter().enumerate() {
                     for (bj, j) in &order[n + 1..] {
                         if bj[0] >= bi[2] {
@@ -686,6 +691,12 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, D
     found.concat()
 }
 
+/// `x`'s bits mapped so that unsigned order is the order of [`f64::total_cmp`].
+fn total_order_key(x: f64) -> u64 {
+    let b = x.to_bits();
+    if b >> 63 == 1 { !b } else { b | 1 << 63 }
+}
+
 /// The parameter range `[t0, t1]` of `a + t(b − a)`, `t ∈ [0, 1]`, with `y0 ≤ y ≤ y1`.
 fn segment_y_range(a: DVec2, b: DVec2, y0: f64, y1: f64) -> (f64, f64) {
     let dy = b.y - a.y;
@@ -705,6 +716,30 @@ fn segment_y_range(a: DVec2, b: DVec2, y0: f64, y1: f64) -> (f64, f64) {
 mod tests {
     use super::*;
     use glam::Vec3;
+
+    #[test]
+    fn total_order_keys_sort_as_total_cmp() {
+        let mut rng = crate::rng::SplitMix64(11);
+        let mut xs: Vec<f64> = (0..2000).map(|_| f64::from_bits(rng.next_u64())).collect();
+        xs.extend([
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            -f64::NAN,
+        ]);
+        for a in &xs {
+            for b in xs.iter().step_by(7) {
+                assert_eq!(
+                    total_order_key(*a).cmp(&total_order_key(*b)),
+                    a.total_cmp(b)
+                );
+            }
+        }
+    }
 
     #[test]
     fn a_lone_square_tags_its_outline_only() {
