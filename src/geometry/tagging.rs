@@ -309,21 +309,26 @@ impl Shape {
 
 /// [`min_width`] with one division per edge instead of one per vertex and edge: dividing by
 /// the positive length is monotone, so the largest quotient is the quotient of the largest
-/// distance, and the result is the same bits.
+/// distance, and the result is the same bits. The edge's own two ends are skipped: their
+/// distances are exactly zero (`d × 0` and `d × d`), or NaN on overflow, which `f64::max`
+/// ignores, so they never change the largest.
 fn min_width_fast(points: &[DVec2]) -> f64 {
     let n = points.len();
     let mut best = f64::INFINITY;
     for i in 0..n {
+        let j = if i + 1 == n { 0 } else { i + 1 };
         let a = points[i];
-        let d = points[(i + 1) % n] - a;
+        let d = points[j] - a;
         let len = d.length();
         if len == 0.0 {
             continue;
         }
-        let far = points
-            .iter()
-            .map(|&p| d.perp_dot(p - a).abs())
-            .fold(0.0, f64::max);
+        let mut far = 0.0;
+        for (k, &p) in points.iter().enumerate() {
+            if k != i && k != j {
+                far = f64::max(far, d.perp_dot(p - a).abs());
+            }
+        }
         best = best.min(far / len);
     }
     best
@@ -716,6 +721,30 @@ fn segment_y_range(a: DVec2, b: DVec2, y0: f64, y1: f64) -> (f64, f64) {
 mod tests {
     use super::*;
     use glam::Vec3;
+
+    #[test]
+    fn min_width_fast_is_min_width_bit_for_bit() {
+        let mut rng = crate::rng::SplitMix64(5);
+        let mut coord = |scale: f64| (rng.next_unit() - 0.5) * scale;
+        for case in 0..20_000 {
+            let n = 3 + case % 4;
+            let scale = [1e-3, 1.0, 40.0, 1e6][case % 4];
+            let mut points: Vec<DVec2> = (0..n)
+                .map(|_| DVec2::new(coord(scale), coord(scale)))
+                .collect();
+            if case % 7 == 0 {
+                points[1] = points[0]; // a repeated vertex: a zero-length edge
+            }
+            if case % 11 == 0 {
+                points[2] = points[0] + (points[1] - points[0]) * 0.5; // collinear
+            }
+            assert_eq!(
+                min_width_fast(&points).to_bits(),
+                min_width(&points).to_bits(),
+                "{points:?}"
+            );
+        }
+    }
 
     #[test]
     fn total_order_keys_sort_as_total_cmp() {
