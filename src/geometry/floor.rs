@@ -29,6 +29,11 @@ pub fn ceil_i64(x: f64) -> i64 {
 mod tests {
     use super::*;
 
+    fn check(x: f64) {
+        assert_eq!(floor_i64(x), x.floor() as i64, "floor {x:e}");
+        assert_eq!(ceil_i64(x), x.ceil() as i64, "ceil {x:e}");
+    }
+
     #[test]
     fn equal_to_the_casts_of_libm() {
         let specials = [
@@ -42,8 +47,15 @@ mod tests {
             -2.5,
             1e-300,
             -1e-300,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            1e20,
+            -1e20,
             4503599627370495.5,
             -4503599627370495.5,
+            2f64.powi(63),
+            -2f64.powi(63),
+            2f64.powi(63) - 1024.0,
             9.3e18,
             -9.3e18,
             1e300,
@@ -56,9 +68,13 @@ mod tests {
         ];
         let mut rng = crate::rng::SplitMix64(3);
         let randoms = (0..100_000).map(|_| f64::from_bits(rng.next_u64()));
-        for x in specials.into_iter().chain(randoms) {
-            assert_eq!(floor_i64(x), x.floor() as i64, "floor {x:e}");
-            assert_eq!(ceil_i64(x), x.ceil() as i64, "ceil {x:e}");
+        specials.into_iter().chain(randoms).for_each(check);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn equal_to_the_casts_of_libm_on_ranges(x in -1e7f64..1e7, k in 0i32..60) {
+            check(x * 2f64.powi(k - 30));
         }
     }
 }

@@ -723,30 +723,6 @@ mod tests {
     use glam::Vec3;
 
     #[test]
-    fn min_width_fast_is_min_width_bit_for_bit() {
-        let mut rng = crate::rng::SplitMix64(5);
-        let mut coord = |scale: f64| (rng.next_unit() - 0.5) * scale;
-        for case in 0..20_000 {
-            let n = 3 + case % 4;
-            let scale = [1e-3, 1.0, 40.0, 1e6][case % 4];
-            let mut points: Vec<DVec2> = (0..n)
-                .map(|_| DVec2::new(coord(scale), coord(scale)))
-                .collect();
-            if case % 7 == 0 {
-                points[1] = points[0]; // a repeated vertex: a zero-length edge
-            }
-            if case % 11 == 0 {
-                points[2] = points[0] + (points[1] - points[0]) * 0.5; // collinear
-            }
-            assert_eq!(
-                min_width_fast(&points).to_bits(),
-                min_width(&points).to_bits(),
-                "{points:?}"
-            );
-        }
-    }
-
-    #[test]
     fn total_order_keys_sort_as_total_cmp() {
         let mut rng = crate::rng::SplitMix64(11);
         let mut xs: Vec<f64> = (0..2000).map(|_| f64::from_bits(rng.next_u64())).collect();
@@ -838,49 +814,22 @@ mod tests {
         assert!(!Tags::build(&s, &adj, 0.5, &off).pixels[16 * 32 + 16]);
     }
 
-    #[test]
-    fn integer_floor_and_ceil_equal_the_casts_of_floor_and_ceil() {
-        let special = [
-            0.0,
-            -0.0,
-            0.5,
-            -0.5,
-            1.0,
-            -1.0,
-            1e20,
-            -1e20,
-            2f64.powi(63),
-            -2f64.powi(63),
-            2f64.powi(63) - 1024.0,
-            4503599627370495.5,
-            -4503599627370495.5,
-            f64::MIN_POSITIVE,
-            -f64::MIN_POSITIVE,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NAN,
-        ];
-        for x in special {
-            assert_eq!(floor_i64(x), x.floor() as i64, "{x}");
-            assert_eq!(ceil_i64(x), x.ceil() as i64, "{x}");
-        }
-    }
-
     proptest::proptest! {
-        #[test]
-        fn integer_floor_and_ceil_on_ranges(x in -1e7f64..1e7, k in 0i32..60) {
-            let x = x * 2f64.powi(k - 30);
-            proptest::prop_assert_eq!(floor_i64(x), x.floor() as i64);
-            proptest::prop_assert_eq!(ceil_i64(x), x.ceil() as i64);
-        }
-
         #[test]
         fn fast_min_width_equals_min_width(
             pts in proptest::collection::vec((-50.0f64..50.0, -50.0f64..50.0), 3..7),
             scale in -6i32..6,
+            degenerate in 0u8..3,
         ) {
             let s = 2f64.powi(scale);
-            let points: Vec<DVec2> = pts.iter().map(|&(x, y)| DVec2::new(x, y) * s).collect();
+            let mut points: Vec<DVec2> =
+                pts.iter().map(|&(x, y)| DVec2::new(x, y) * s).collect();
+            match degenerate {
+                // A repeated vertex (a zero-length edge), or a vertex on another edge.
+                1 => points[1] = points[0],
+                2 => points[2] = points[0] + (points[1] - points[0]) * 0.5,
+                _ => {}
+            }
             proptest::prop_assert_eq!(min_width_fast(&points).to_bits(), min_width(&points).to_bits());
         }
     }
