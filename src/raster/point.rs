@@ -149,15 +149,7 @@ pub(crate) fn band_range(band: usize, band_rows: u32, height: u32) -> Range<u32>
 /// meets its rows (pixel row `j` is `[j, j + 1)`). A polygon is listed in every band it may
 /// reach; the renderers themselves decide exactly which samples fall in a band.
 pub(crate) fn bin_by_band(scene: &ScreenScene, band_rows: u32, margin: f64) -> Vec<Vec<u32>> {
-    bin_in_order(
-        scene,
-        scene.polygons.len(),
-        |i| i,
-        band_rows,
-        margin,
-        |_, _| (),
-    )
-    .0
+    bin_by_band_with(scene, band_rows, margin, |_, _| ()).0
 }
 
 /// [`bin_by_band`], and `of_bounds(lo, hi)` of every polygon's bounds, in polygon order, from

@@ -482,6 +482,16 @@ impl<'a> Shared<'a> {
         }
     }
 
+    /// Calls `visit(column, record)` for the tagged pixels of `columns` in row `y`, left to
+    /// right ([`PixelRank::for_each_in`]).
+    #[inline]
+    fn for_each_tagged(&self, y: u32, columns: Range<u32>, mut visit: impl FnMut(u32, RecordId)) {
+        let base = y as usize * self.scene.width as usize;
+        let pixels = base + columns.start as usize..base + columns.end as usize;
+        self.rank
+            .for_each_in(pixels, |index, rec| visit((index - base) as u32, rec));
+    }
+
     #[inline]
     fn setup(&self, polygon: u32) -> &PolygonSetup {
         &self.setups[self.setup_of[polygon as usize] as usize]
@@ -589,11 +599,7 @@ impl Band {
             let (store, first) = (&mut self.store, self.first);
             self.tiler
                 .rows_within(shared.r, &setup.points, w, self.rows.clone(), |row| {
-                    let base = row.y as usize * w as usize;
-                    let pixels =
-                        base + row.interior.start as usize..base + row.interior.end as usize;
-                    shared.rank.for_each_in(pixels, |index, rec| {
-                        let i = (index - base) as u32;
+                    shared.for_each_tagged(row.y, row.interior.clone(), |i, rec| {
                         store.offer_cull(
                             rec - first,
                             setup.depth_range(poly, pixel_centre(i, row.y)).1,
@@ -616,10 +622,7 @@ impl Band {
             let mut window = Window::EMPTY;
             self.tiler
                 .rows_within(shared.r, &setup.points, w, self.rows.clone(), |row| {
-                    let base = row.y as usize * w as usize;
-                    let pixels = base + row.span.start as usize..base + row.span.end as usize;
-                    shared.rank.for_each_in(pixels, |index, rec| {
-                        let i = (index - base) as u32;
+                    shared.for_each_tagged(row.y, row.span.clone(), |i, rec| {
                         if store.is_hidden(
                             rec - first,
                             setup.depth_range(poly, pixel_centre(i, row.y)).0,
@@ -651,11 +654,9 @@ impl Band {
             let fragments = &mut self.fragments;
             self.tiler
                 .rows_within(shared.r, &setup.points, w, window.rows.clone(), |row| {
-                    let base = row.y as usize * w as usize;
-                    let pixels = base + row.span.start.max(window.columns.start) as usize
-                        ..base + row.span.end.min(window.columns.end) as usize;
-                    shared.rank.for_each_in(pixels, |index, rec| {
-                        let i = (index - base) as u32;
+                    let columns = row.span.start.max(window.columns.start)
+                        ..row.span.end.min(window.columns.end);
+                    shared.for_each_tagged(row.y, columns, |i, rec| {
                         let rec = rec - first;
                         let c = pixel_centre(i, row.y);
                         if store.is_hidden(rec, setup.depth_range(poly, c).0) {
