@@ -277,7 +277,6 @@ fn join_keys_by_table<'a>(
             if key >= head.len() {
                 head.resize((key + 1).max(2 * head.len()).min(limit), NONE);
             }
-            let b = bits(v);
             let mut r = head[key];
             let fresh = Rep {
                 vertex: i,
@@ -292,6 +291,7 @@ fn join_keys_by_table<'a>(
             }
             // The head's vertex is the key's first.
             parent.push(reps[r as usize].vertex);
+            let b = bits(v);
             loop {
                 let rep = &reps[r as usize];
                 if same_bits(&bits(rep.value), &b) {
@@ -384,10 +384,10 @@ impl Adjacency {
         let each_edge = |class: &[u32], f: &mut dyn FnMut(u32, u32, u32)| {
             for p in 0..scene.polygons.len() {
                 let base = offsets[p] as usize;
-                let n = offsets[p + 1] as usize - base;
-                for e in 0..n {
-                    let a = class[base + e];
-                    let b = class[base + (e + 1) % n];
+                let ring = &class[base..offsets[p + 1] as usize];
+                for (e, &a) in ring.iter().enumerate() {
+                    // The next vertex without a division: `%` is a slow instruction here.
+                    let b = ring.get(e + 1).copied().unwrap_or(ring[0]);
                     if a != b {
                         let forward = if a < b { FORWARD } else { 0 };
                         f(a.min(b), a.max(b), (base + e) as u32 | forward);
@@ -400,11 +400,12 @@ impl Adjacency {
         for v in 0..welded_vertices {
             end[v + 1] += end[v];
         }
-        let mut bucketed = vec![(0u32, 0u32); end[welded_vertices] as usize];
+        // Packed as `upper << 32 | slot`: sorted as integers, in the order of the pairs.
+        let mut bucketed = vec![0u64; end[welded_vertices] as usize];
         each_edge(&class, &mut |lower, upper, slot| {
             let at = &mut end[lower as usize];
             *at -= 1;
-            bucketed[*at as usize] = (upper, slot);
+            bucketed[*at as usize] = (u64::from(upper) << 32) | u64::from(slot);
         });
         // `end[v]` is now where bucket `v` starts. The classes are done with: their buffer
         // now maps each slot to its polygon.
@@ -421,11 +422,14 @@ impl Adjacency {
                 continue;
             }
             bucket.sort_unstable();
-            for run in bucket.chunk_by(|x, y| x.0 == y.0) {
-                if let [(_, s0), (_, s1)] = *run
-                    && (s0 ^ s1) & FORWARD != 0
+            for run in bucket.chunk_by(|x, y| x >> 32 == y >> 32) {
+                if let [x0, x1] = *run
+                    && (x0 ^ x1) as u32 & FORWARD != 0
                 {
-                    let (s0, s1) = ((s0 & !FORWARD) as usize, (s1 & !FORWARD) as usize);
+                    let (s0, s1) = (
+                        (x0 as u32 & !FORWARD) as usize,
+                        (x1 as u32 & !FORWARD) as usize,
+                    );
                     neighbours[s0] = polygon[s1];
                     neighbours[s1] = polygon[s0];
                 }
