@@ -280,24 +280,22 @@ struct Shape {
 impl Shape {
     /// `points` is scratch.
     fn of(poly: &ScreenPolygon, options: &TagOptions, points: &mut Vec<DVec2>) -> Shape {
+        // One pass over the vertices: the points, their bounds (as `poly.bounds()`) and the
+        // depth range, each folded in vertex order.
         points.clear();
-        points.extend(poly.points());
+        let mut lo = DVec2::splat(f64::INFINITY);
+        let mut hi = DVec2::splat(f64::NEG_INFINITY);
+        let (mut z0, mut z1) = (f64::INFINITY, f64::NEG_INFINITY);
+        for v in &poly.vertices {
+            points.push(v.pos);
+            lo = lo.min(v.pos);
+            hi = hi.max(v.pos);
+            z0 = z0.min(v.z);
+            z1 = z1.max(v.z);
+        }
         // `poly.area()` is this signed area, of a fresh copy of the points.
         let small = super::clip::signed_area(points) < options.small_area
             || min_width_fast(points) < options.thin_width;
-        // As `poly.bounds()`.
-        let mut lo = DVec2::splat(f64::INFINITY);
-        let mut hi = DVec2::splat(f64::NEG_INFINITY);
-        for &p in points.iter() {
-            lo = lo.min(p);
-            hi = hi.max(p);
-        }
-        let (z0, z1) = poly
-            .vertices
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-                (lo.min(v.z), hi.max(v.z))
-            });
         Shape {
             id: poly.id,
             small,
@@ -312,7 +310,22 @@ impl Shape {
 /// distance, and the result is the same bits. The edge's own two ends are skipped: their
 /// distances are exactly zero (`d × 0` and `d × d`), or NaN on overflow, which `f64::max`
 /// ignores, so they never change the largest.
+///
+/// A triangle has one vertex off each edge, so its largest distance is that vertex's (the
+/// same operations, unrolled).
 fn min_width_fast(points: &[DVec2]) -> f64 {
+    if let &[p0, p1, p2] = points {
+        let width = |a: DVec2, b: DVec2, off: DVec2| {
+            let d = b - a;
+            let len = d.length();
+            // `f64::max(0.0, ·)` as the general loop's fold from zero (NaN gives zero).
+            (len != 0.0).then(|| f64::max(0.0, d.perp_dot(off - a).abs()) / len)
+        };
+        return [width(p0, p1, p2), width(p1, p2, p0), width(p2, p0, p1)]
+            .into_iter()
+            .flatten()
+            .fold(f64::INFINITY, f64::min);
+    }
     let n = points.len();
     let mut best = f64::INFINITY;
     for i in 0..n {
