@@ -627,32 +627,42 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, D
     // As `((v / TILE).floor().max(0.0) as usize).min(n - 1)`.
     let tile_of = |v: f64, n: usize| (floor_i64(v / TILE).max(0) as usize).min(n - 1);
     let (w, h) = (scene.width as f64, scene.height as f64);
-    let tiles_of = |b: &[f64; 6]| {
-        let visible = !(b[2] < 0.0 || b[3] < 0.0 || b[0] > w || b[1] > h);
-        let (x0, x1) = (tile_of(b[0], tiles_x), tile_of(b[2], tiles_x));
-        let (y0, y1) = (tile_of(b[1], tiles_y), tile_of(b[3], tiles_y));
-        visible
-            .then(move || (y0..=y1).flat_map(move |ty| (x0..=x1).map(move |tx| ty * tiles_x + tx)))
-            .into_iter()
-            .flatten()
-    };
+    // Each shape's tiles `x0..=x1` × `y0..=y1` as `[x0, x1, y0, y1]`, taken once for the two
+    // passes of the counting sort; none (an empty range) when its box is off screen.
+    let ranges: Vec<[u32; 4]> = shapes
+        .iter()
+        .map(|s| {
+            let b = &s.bounds;
+            if b[2] < 0.0 || b[3] < 0.0 || b[0] > w || b[1] > h {
+                return [1, 0, 1, 0];
+            }
+            let (x0, x1) = (tile_of(b[0], tiles_x), tile_of(b[2], tiles_x));
+            let (y0, y1) = (tile_of(b[1], tiles_y), tile_of(b[3], tiles_y));
+            [x0 as u32, x1 as u32, y0 as u32, y1 as u32]
+        })
+        .collect();
+    fn each_tile(r: &[u32; 4], tiles_x: usize, mut f: impl FnMut(usize)) {
+        for ty in r[2] as usize..=r[3] as usize {
+            for tx in r[0] as usize..=r[1] as usize {
+                f(ty * tiles_x + tx);
+            }
+        }
+    }
     let tiles = tiles_x * tiles_y;
     let mut start = vec![0u32; tiles + 1];
-    for s in shapes {
-        for t in tiles_of(&s.bounds) {
-            start[t + 1] += 1;
-        }
+    for r in &ranges {
+        each_tile(r, tiles_x, |t| start[t + 1] += 1);
     }
     for t in 0..tiles {
         start[t + 1] += start[t];
     }
     let mut fill = start.clone();
     let mut binned = vec![0u32; start[tiles] as usize];
-    for (k, s) in shapes.iter().enumerate() {
-        for t in tiles_of(&s.bounds) {
+    for (k, r) in ranges.iter().enumerate() {
+        each_tile(r, tiles_x, |t| {
             binned[fill[t] as usize] = k as u32;
             fill[t] += 1;
-        }
+        });
     }
     let found: Vec<Vec<(DVec2, DVec2)>> = (0..tiles)
         .into_par_iter()
