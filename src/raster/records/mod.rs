@@ -43,7 +43,7 @@ use self::store::{PixelRank, RecordId, RecordStore};
 use super::edges::{SampleLattice, walk};
 use super::point::{BAND_ROWS, band_range, bin_by_band_with};
 use super::{RenderStats, Rendered, Renderer};
-use crate::coverage::tiler::{FilterTiler, dilated_pixels};
+use crate::coverage::tiler::{FilterTiler, RowCache, dilated_pixels};
 use crate::coverage::{Coverage, CoverageMode, MaskCoverage};
 use crate::filter::Filter;
 use crate::geometry::adjacency::Adjacency;
@@ -558,6 +558,9 @@ struct Band {
     visible: Vec<Window>,
     store: RecordStore,
     tiler: FilterTiler,
+    /// The tiler's rows of the polygons of `footprint` in the band, walked by the cull pass
+    /// and walked again by the count and draw passes.
+    footprint_rows: RowCache,
     fragments: u64,
     culls: u64,
     fallbacks: u64,
@@ -584,28 +587,36 @@ impl Band {
             visible: Vec::new(),
             store: RecordStore::new(records, mask_words),
             tiler: FilterTiler::new(),
+            footprint_rows: RowCache::default(),
             fragments: 0,
             culls: 0,
             fallbacks: 0,
         }
     }
 
-    /// Cull pass: polygons covering whole footprints of the band's tagged pixels.
+    /// Cull pass: polygons covering whole footprints of the band's tagged pixels; keeps the
+    /// polygons' rows for the count and draw passes.
     fn cull(&mut self, shared: &Shared<'_>) {
         let w = shared.scene.width;
         for &k in &self.footprint {
             let poly = &shared.scene.polygons[k as usize];
             let setup = shared.setup(k);
             let (store, first) = (&mut self.store, self.first);
-            self.tiler
-                .rows_within(shared.r, &setup.points, w, self.rows.clone(), |row| {
+            self.footprint_rows.push(
+                &mut self.tiler,
+                shared.r,
+                &setup.points,
+                w,
+                self.rows.clone(),
+                |row| {
                     shared.for_each_tagged(row.y, row.interior.clone(), |i, rec| {
                         store.offer_cull(
                             rec - first,
                             setup.depth_range(poly, pixel_centre(i, row.y)).1,
                         );
                     });
-                });
+                },
+            );
         }
     }
 
@@ -613,27 +624,25 @@ impl Band {
     /// per polygon the [`Window`] of its visible ones.
     fn count(&mut self, shared: &Shared<'_>, k: usize) {
         let mut counts = vec![0u32; self.store.records()];
-        let w = shared.scene.width;
         self.visible.clear();
-        for &p in &self.footprint {
+        for (slot, &p) in self.footprint.iter().enumerate() {
             let poly = &shared.scene.polygons[p as usize];
             let setup = shared.setup(p);
             let (store, first, culls) = (&self.store, self.first, &mut self.culls);
             let mut window = Window::EMPTY;
-            self.tiler
-                .rows_within(shared.r, &setup.points, w, self.rows.clone(), |row| {
-                    shared.for_each_tagged(row.y, row.span.clone(), |i, rec| {
-                        if store.is_hidden(
-                            rec - first,
-                            setup.depth_range(poly, pixel_centre(i, row.y)).0,
-                        ) {
-                            *culls += 1;
-                        } else {
-                            counts[(rec - first) as usize] += 1;
-                            window.include(i, row.y);
-                        }
-                    });
+            self.footprint_rows.rows(slot, self.rows.clone(), |row| {
+                shared.for_each_tagged(row.y, row.span.clone(), |i, rec| {
+                    if store.is_hidden(
+                        rec - first,
+                        setup.depth_range(poly, pixel_centre(i, row.y)).0,
+                    ) {
+                        *culls += 1;
+                    } else {
+                        counts[(rec - first) as usize] += 1;
+                        window.include(i, row.y);
+                    }
                 });
+            });
             self.visible.push(window);
         }
         self.store.allocate(&counts, k);
@@ -643,8 +652,7 @@ impl Band {
     /// polygon and pixel. Only each polygon's [`Window`] is walked: outside it every pixel
     /// of the span is untagged or hidden.
     fn draw_fragments(&mut self, shared: &Shared<'_>, coverage: &Coverage) {
-        let w = shared.scene.width;
-        for (&p, window) in self.footprint.iter().zip(&self.visible) {
+        for (slot, (&p, window)) in self.footprint.iter().zip(&self.visible).enumerate() {
             if window.rows.is_empty() {
                 continue;
             }
@@ -652,45 +660,44 @@ impl Band {
             let setup = shared.setup(p);
             let (store, first) = (&mut self.store, self.first);
             let fragments = &mut self.fragments;
-            self.tiler
-                .rows_within(shared.r, &setup.points, w, window.rows.clone(), |row| {
-                    let columns = row.span.start.max(window.columns.start)
-                        ..row.span.end.min(window.columns.end);
-                    shared.for_each_tagged(row.y, columns, |i, rec| {
-                        let rec = rec - first;
-                        let c = pixel_centre(i, row.y);
-                        if store.is_hidden(rec, setup.depth_range(poly, c).0) {
-                            return;
-                        }
-                        let interior = row.interior.contains(&i);
-                        let f = if interior {
-                            1.0
-                        } else {
-                            coverage.eval_edges(row.edge_blocks(), c)
-                        };
-                        if f == 0.0 {
-                            return;
-                        }
-                        *fragments += 1;
-                        let depth = poly.depth.at(c.x, c.y) as f32;
-                        store.insert(
-                            rec,
-                            OrderKey::new(depth, setup.tie),
-                            || Fragment {
-                                depth,
-                                dz_dx: setup.dz.0 as f32,
-                                dz_dy: setup.dz.1 as f32,
-                                tie: setup.tie,
-                                color: poly.color.at(c.x, c.y),
-                                coverage: f as f32,
-                                full: interior,
-                                surface: poly.surface,
-                                polygon: poly.id,
-                            },
-                            |frag, mask| shared.mask_of(frag, c, mask),
-                        );
-                    });
+            self.footprint_rows.rows(slot, window.rows.clone(), |row| {
+                let columns =
+                    row.span.start.max(window.columns.start)..row.span.end.min(window.columns.end);
+                shared.for_each_tagged(row.y, columns, |i, rec| {
+                    let rec = rec - first;
+                    let c = pixel_centre(i, row.y);
+                    if store.is_hidden(rec, setup.depth_range(poly, c).0) {
+                        return;
+                    }
+                    let interior = row.interior.contains(&i);
+                    let f = if interior {
+                        1.0
+                    } else {
+                        coverage.eval_edges(row.edge_blocks(), c)
+                    };
+                    if f == 0.0 {
+                        return;
+                    }
+                    *fragments += 1;
+                    let depth = poly.depth.at(c.x, c.y) as f32;
+                    store.insert(
+                        rec,
+                        OrderKey::new(depth, setup.tie),
+                        || Fragment {
+                            depth,
+                            dz_dx: setup.dz.0 as f32,
+                            dz_dy: setup.dz.1 as f32,
+                            tie: setup.tie,
+                            color: poly.color.at(c.x, c.y),
+                            coverage: f as f32,
+                            full: interior,
+                            surface: poly.surface,
+                            polygon: poly.id,
+                        },
+                        |frag, mask| shared.mask_of(frag, c, mask),
+                    );
                 });
+            });
         }
     }
 
@@ -765,6 +772,7 @@ impl Band {
     /// by band, which the point sampler uses too, are not counted by either.)
     fn bytes(&self) -> usize {
         self.store.bytes()
+            + self.footprint_rows.bytes()
             + std::mem::size_of_val(self.footprint.as_slice())
             + std::mem::size_of_val(self.visible.as_slice())
     }
