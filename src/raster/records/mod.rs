@@ -236,12 +236,37 @@ impl PolygonSetup {
         }
     }
 
-    /// Nearest and farthest depth of the polygon's plane over the footprint at `c`, as the
-    /// store compares them (`f32`).
+    /// Nearest and farthest depth of the polygon's plane over a footprint whose centre has
+    /// depth `z`, as the store compares them (`f32`).
     #[inline]
-    fn depth_range(&self, poly: &ScreenPolygon, c: DVec2) -> (f32, f32) {
-        let z = poly.depth.at(c.x, c.y);
+    fn depth_range(&self, z: f64) -> (f32, f32) {
         ((z - self.spread) as f32, (z + self.spread) as f32)
+    }
+}
+
+/// A depth plane along one pixel row `y`, with `b·y` taken once: [`Self::at`] is
+/// [`Plane::at`] bit for bit (the same operations in the same order).
+#[derive(Clone, Copy, Debug)]
+struct RowDepth {
+    a: f64,
+    by: f64,
+    c: f64,
+}
+
+impl RowDepth {
+    #[inline]
+    fn new(plane: &Plane, y: f64) -> Self {
+        Self {
+            a: plane.a,
+            by: plane.b * y,
+            c: plane.c,
+        }
+    }
+
+    /// The plane's depth at `(x, y)`.
+    #[inline]
+    fn at(&self, x: f64) -> f64 {
+        self.a * x + self.by + self.c
     }
 }
 
@@ -609,10 +634,11 @@ impl Band {
                 w,
                 self.rows.clone(),
                 |row| {
+                    let row_depth = RowDepth::new(&poly.depth, row.y as f64 + 0.5);
                     shared.for_each_tagged(row.y, row.interior.clone(), |i, rec| {
                         store.offer_cull(
                             rec - first,
-                            setup.depth_range(poly, pixel_centre(i, row.y)).1,
+                            setup.depth_range(row_depth.at(i as f64 + 0.5)).1,
                         );
                     });
                 },
@@ -631,10 +657,11 @@ impl Band {
             let (store, first, culls) = (&self.store, self.first, &mut self.culls);
             let mut window = Window::EMPTY;
             self.footprint_rows.rows(slot, self.rows.clone(), |row| {
+                let row_depth = RowDepth::new(&poly.depth, row.y as f64 + 0.5);
                 shared.for_each_tagged(row.y, row.span.clone(), |i, rec| {
                     if store.is_hidden(
                         rec - first,
-                        setup.depth_range(poly, pixel_centre(i, row.y)).0,
+                        setup.depth_range(row_depth.at(i as f64 + 0.5)).0,
                     ) {
                         *culls += 1;
                     } else {
@@ -663,12 +690,16 @@ impl Band {
             self.footprint_rows.rows(slot, window.rows.clone(), |row| {
                 let columns =
                     row.span.start.max(window.columns.start)..row.span.end.min(window.columns.end);
+                let cy = row.y as f64 + 0.5;
+                let row_depth = RowDepth::new(&poly.depth, cy);
                 shared.for_each_tagged(row.y, columns, |i, rec| {
                     let rec = rec - first;
-                    let c = pixel_centre(i, row.y);
-                    if store.is_hidden(rec, setup.depth_range(poly, c).0) {
+                    let x = i as f64 + 0.5;
+                    let z = row_depth.at(x);
+                    if store.is_hidden(rec, setup.depth_range(z).0) {
                         return;
                     }
+                    let c = DVec2::new(x, cy);
                     let interior = row.interior.contains(&i);
                     let f = if interior {
                         1.0
@@ -679,7 +710,7 @@ impl Band {
                         return;
                     }
                     *fragments += 1;
-                    let depth = poly.depth.at(c.x, c.y) as f32;
+                    let depth = z as f32;
                     store.insert(
                         rec,
                         OrderKey::new(depth, setup.tie),
@@ -965,6 +996,19 @@ mod tests {
         assert_eq!(ra.image.pixels, rb.image.pixels);
         // An untagged pixel of the overlap, far from every edge: the z-buffer's choice.
         assert_eq!(ra.image.get(14, 14), winner);
+    }
+
+    proptest::proptest! {
+        /// The row's depth is the plane's, bit for bit.
+        #[test]
+        fn row_depths_equal_the_planes_depths(
+            plane in (-1e3f64..1e3, -1e3f64..1e3, -1e6f64..1e6),
+            (x, y) in (-1e4f64..1e4, -1e4f64..1e4),
+        ) {
+            let plane = Plane { a: plane.0, b: plane.1, c: plane.2 };
+            let row = RowDepth::new(&plane, y);
+            proptest::prop_assert_eq!(row.at(x).to_bits(), plane.at(x, y).to_bits());
+        }
     }
 
     #[test]
