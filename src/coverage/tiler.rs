@@ -336,6 +336,14 @@ impl RowCache {
         }
     }
 
+    /// Gives back the spare capacity of the growing buffers, so that [`Self::bytes`] is what
+    /// is held.
+    pub fn shrink_to_fit(&mut self) {
+        self.edges.shrink_to_fit();
+        self.rows.shrink_to_fit();
+        self.first.shrink_to_fit();
+    }
+
     /// Bytes held.
     pub fn bytes(&self) -> usize {
         use std::mem::size_of_val;

@@ -644,6 +644,7 @@ impl Band {
                 },
             );
         }
+        self.footprint_rows.shrink_to_fit();
     }
 
     /// Count pass: visible candidates per record, then the slots; the culled candidates, and
