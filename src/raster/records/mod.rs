@@ -43,7 +43,7 @@ use self::store::{PixelRank, RecordId, RecordStore};
 use super::edges::{SampleLattice, walk};
 use super::point::{BAND_ROWS, band_range, bin_by_band_with};
 use super::{RenderStats, Rendered, Renderer};
-use crate::coverage::tiler::{FilterTiler, dilated_pixels};
+use crate::coverage::tiler::{FilterTiler, RowCache, dilated_pixels};
 use crate::coverage::{Coverage, CoverageMode, MaskCoverage};
 use crate::filter::Filter;
 use crate::geometry::adjacency::Adjacency;
@@ -236,12 +236,37 @@ impl PolygonSetup {
         }
     }
 
-    /// Nearest and farthest depth of the polygon's plane over the footprint at `c`, as the
-    /// store compares them (`f32`).
+    /// Nearest and farthest depth of the polygon's plane over a footprint whose centre has
+    /// depth `z`, as the store compares them (`f32`).
     #[inline]
-    fn depth_range(&self, poly: &ScreenPolygon, c: DVec2) -> (f32, f32) {
-        let z = poly.depth.at(c.x, c.y);
+    fn depth_range(&self, z: f64) -> (f32, f32) {
         ((z - self.spread) as f32, (z + self.spread) as f32)
+    }
+}
+
+/// A depth plane along one pixel row `y`, with `b·y` taken once: [`Self::at`] is
+/// [`Plane::at`] bit for bit (the same operations in the same order).
+#[derive(Clone, Copy, Debug)]
+struct RowDepth {
+    a: f64,
+    by: f64,
+    c: f64,
+}
+
+impl RowDepth {
+    #[inline]
+    fn new(plane: &Plane, y: f64) -> Self {
+        Self {
+            a: plane.a,
+            by: plane.b * y,
+            c: plane.c,
+        }
+    }
+
+    /// The plane's depth at `(x, y)`.
+    #[inline]
+    fn at(&self, x: f64) -> f64 {
+        self.a * x + self.by + self.c
     }
 }
 
@@ -558,6 +583,9 @@ struct Band {
     visible: Vec<Window>,
     store: RecordStore,
     tiler: FilterTiler,
+    /// The tiler's rows of the polygons of `footprint` in the band, walked by the cull pass
+    /// and walked again by the count and draw passes.
+    footprint_rows: RowCache,
     fragments: u64,
     culls: u64,
     fallbacks: u64,
@@ -584,56 +612,65 @@ impl Band {
             visible: Vec::new(),
             store: RecordStore::new(records, mask_words),
             tiler: FilterTiler::new(),
+            footprint_rows: RowCache::default(),
             fragments: 0,
             culls: 0,
             fallbacks: 0,
         }
     }
 
-    /// Cull pass: polygons covering whole footprints of the band's tagged pixels.
+    /// Cull pass: polygons covering whole footprints of the band's tagged pixels; keeps the
+    /// polygons' rows for the count and draw passes.
     fn cull(&mut self, shared: &Shared<'_>) {
         let w = shared.scene.width;
         for &k in &self.footprint {
             let poly = &shared.scene.polygons[k as usize];
             let setup = shared.setup(k);
             let (store, first) = (&mut self.store, self.first);
-            self.tiler
-                .rows_within(shared.r, &setup.points, w, self.rows.clone(), |row| {
+            self.footprint_rows.push(
+                &mut self.tiler,
+                shared.r,
+                &setup.points,
+                w,
+                self.rows.clone(),
+                |row| {
+                    let row_depth = RowDepth::new(&poly.depth, row.y as f64 + 0.5);
                     shared.for_each_tagged(row.y, row.interior.clone(), |i, rec| {
                         store.offer_cull(
                             rec - first,
-                            setup.depth_range(poly, pixel_centre(i, row.y)).1,
+                            setup.depth_range(row_depth.at(i as f64 + 0.5)).1,
                         );
                     });
-                });
+                },
+            );
         }
+        self.footprint_rows.shrink_to_fit();
     }
 
     /// Count pass: visible candidates per record, then the slots; the culled candidates, and
     /// per polygon the [`Window`] of its visible ones.
     fn count(&mut self, shared: &Shared<'_>, k: usize) {
         let mut counts = vec![0u32; self.store.records()];
-        let w = shared.scene.width;
         self.visible.clear();
-        for &p in &self.footprint {
+        for (slot, &p) in self.footprint.iter().enumerate() {
             let poly = &shared.scene.polygons[p as usize];
             let setup = shared.setup(p);
             let (store, first, culls) = (&self.store, self.first, &mut self.culls);
             let mut window = Window::EMPTY;
-            self.tiler
-                .rows_within(shared.r, &setup.points, w, self.rows.clone(), |row| {
-                    shared.for_each_tagged(row.y, row.span.clone(), |i, rec| {
-                        if store.is_hidden(
-                            rec - first,
-                            setup.depth_range(poly, pixel_centre(i, row.y)).0,
-                        ) {
-                            *culls += 1;
-                        } else {
-                            counts[(rec - first) as usize] += 1;
-                            window.include(i, row.y);
-                        }
-                    });
+            self.footprint_rows.rows(slot, self.rows.clone(), |row| {
+                let row_depth = RowDepth::new(&poly.depth, row.y as f64 + 0.5);
+                shared.for_each_tagged(row.y, row.span.clone(), |i, rec| {
+                    if store.is_hidden(
+                        rec - first,
+                        setup.depth_range(row_depth.at(i as f64 + 0.5)).0,
+                    ) {
+                        *culls += 1;
+                    } else {
+                        counts[(rec - first) as usize] += 1;
+                        window.include(i, row.y);
+                    }
                 });
+            });
             self.visible.push(window);
         }
         self.store.allocate(&counts, k);
@@ -643,8 +680,7 @@ impl Band {
     /// polygon and pixel. Only each polygon's [`Window`] is walked: outside it every pixel
     /// of the span is untagged or hidden.
     fn draw_fragments(&mut self, shared: &Shared<'_>, coverage: &Coverage) {
-        let w = shared.scene.width;
-        for (&p, window) in self.footprint.iter().zip(&self.visible) {
+        for (slot, (&p, window)) in self.footprint.iter().zip(&self.visible).enumerate() {
             if window.rows.is_empty() {
                 continue;
             }
@@ -652,45 +688,48 @@ impl Band {
             let setup = shared.setup(p);
             let (store, first) = (&mut self.store, self.first);
             let fragments = &mut self.fragments;
-            self.tiler
-                .rows_within(shared.r, &setup.points, w, window.rows.clone(), |row| {
-                    let columns = row.span.start.max(window.columns.start)
-                        ..row.span.end.min(window.columns.end);
-                    shared.for_each_tagged(row.y, columns, |i, rec| {
-                        let rec = rec - first;
-                        let c = pixel_centre(i, row.y);
-                        if store.is_hidden(rec, setup.depth_range(poly, c).0) {
-                            return;
-                        }
-                        let interior = row.interior.contains(&i);
-                        let f = if interior {
-                            1.0
-                        } else {
-                            coverage.eval_edges(row.edge_blocks(), c)
-                        };
-                        if f == 0.0 {
-                            return;
-                        }
-                        *fragments += 1;
-                        let depth = poly.depth.at(c.x, c.y) as f32;
-                        store.insert(
-                            rec,
-                            OrderKey::new(depth, setup.tie),
-                            || Fragment {
-                                depth,
-                                dz_dx: setup.dz.0 as f32,
-                                dz_dy: setup.dz.1 as f32,
-                                tie: setup.tie,
-                                color: poly.color.at(c.x, c.y),
-                                coverage: f as f32,
-                                full: interior,
-                                surface: poly.surface,
-                                polygon: poly.id,
-                            },
-                            |frag, mask| shared.mask_of(frag, c, mask),
-                        );
-                    });
+            self.footprint_rows.rows(slot, window.rows.clone(), |row| {
+                let columns =
+                    row.span.start.max(window.columns.start)..row.span.end.min(window.columns.end);
+                let cy = row.y as f64 + 0.5;
+                let row_depth = RowDepth::new(&poly.depth, cy);
+                shared.for_each_tagged(row.y, columns, |i, rec| {
+                    let rec = rec - first;
+                    let x = i as f64 + 0.5;
+                    let z = row_depth.at(x);
+                    if store.is_hidden(rec, setup.depth_range(z).0) {
+                        return;
+                    }
+                    let c = DVec2::new(x, cy);
+                    let interior = row.interior.contains(&i);
+                    let f = if interior {
+                        1.0
+                    } else {
+                        coverage.eval_edges(row.edge_blocks(), c)
+                    };
+                    if f == 0.0 {
+                        return;
+                    }
+                    *fragments += 1;
+                    let depth = z as f32;
+                    store.insert(
+                        rec,
+                        OrderKey::new(depth, setup.tie),
+                        || Fragment {
+                            depth,
+                            dz_dx: setup.dz.0 as f32,
+                            dz_dy: setup.dz.1 as f32,
+                            tie: setup.tie,
+                            color: poly.color.at(c.x, c.y),
+                            coverage: f as f32,
+                            full: interior,
+                            surface: poly.surface,
+                            polygon: poly.id,
+                        },
+                        |frag, mask| shared.mask_of(frag, c, mask),
+                    );
                 });
+            });
         }
     }
 
@@ -765,6 +804,7 @@ impl Band {
     /// by band, which the point sampler uses too, are not counted by either.)
     fn bytes(&self) -> usize {
         self.store.bytes()
+            + self.footprint_rows.bytes()
             + std::mem::size_of_val(self.footprint.as_slice())
             + std::mem::size_of_val(self.visible.as_slice())
     }
@@ -957,6 +997,19 @@ mod tests {
         assert_eq!(ra.image.pixels, rb.image.pixels);
         // An untagged pixel of the overlap, far from every edge: the z-buffer's choice.
         assert_eq!(ra.image.get(14, 14), winner);
+    }
+
+    proptest::proptest! {
+        /// The row's depth is the plane's, bit for bit.
+        #[test]
+        fn row_depths_equal_the_planes_depths(
+            plane in (-1e3f64..1e3, -1e3f64..1e3, -1e6f64..1e6),
+            (x, y) in (-1e4f64..1e4, -1e4f64..1e4),
+        ) {
+            let plane = Plane { a: plane.0, b: plane.1, c: plane.2 };
+            let row = RowDepth::new(&plane, y);
+            proptest::prop_assert_eq!(row.at(x).to_bits(), plane.at(x, y).to_bits());
+        }
     }
 
     #[test]
