@@ -236,6 +236,95 @@ fn triangles(n: std::ops::RangeInclusive<usize>) -> impl Strategy<Value = Screen
 
 const FILTERS: [Filter; 3] = [Filter::Box, Filter::Tent2, Filter::Mitchell];
 
+/// The record at the pixel centred on `c` of the polygons of `s` in `order` (nearest first)
+/// that reach it: fragments with their exact `F` (as `f32`), their geometry, and the exact `F`.
+fn record_at(
+    s: &ScreenScene,
+    order: &[usize],
+    f: Filter,
+    c: DVec2,
+) -> (
+    Vec<prefilter::raster::records::fragment::Fragment>,
+    Vec<prefilter::raster::records::geometry::FragmentGeometry>,
+    Vec<f64>,
+) {
+    use prefilter::coverage::exact::coverage;
+    use prefilter::raster::records::fragment::Fragment;
+    use prefilter::raster::records::geometry::{FragmentGeometry, edge_planes};
+    let (mut frags, mut geos, mut exact_f) = (vec![], vec![], vec![]);
+    for &k in order {
+        let p = &s.polygons[k];
+        let pts = p.point_vec();
+        let cov = coverage(&pts, f, c);
+        if cov == 0.0 {
+            continue;
+        }
+        frags.push(Fragment {
+            depth: p.depth.c as f32,
+            tie: k as u64,
+            coverage: cov as f32,
+            color: p.color.at(c.x, c.y),
+            ..Fragment::default()
+        });
+        geos.push(FragmentGeometry::new(
+            &pts,
+            &edge_planes(&pts),
+            p.depth,
+            c,
+            f.radius(),
+        ));
+        exact_f.push(cov);
+    }
+    (frags, geos, exact_f)
+}
+
+/// The polygons of `s` nearest first (constant depths).
+fn nearest_first(s: &ScreenScene) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..s.polygons.len()).collect();
+    order.sort_by(|&a, &b| s.polygons[a].depth.c.total_cmp(&s.polygons[b].depth.c));
+    order
+}
+
+#[test]
+fn a_full_last_fragment_takes_the_rest_of_the_footprint() {
+    use prefilter::raster::records::geometry::{
+        DEFAULT_PIECE_BUDGET, GeometryScratch, visible_weights, visible_weights_plain,
+    };
+    // Two triangles cutting the pixel at (4, 4) in front of a square covering it.
+    let mut s = ScreenScene::new(8, 8, Vec3::ZERO);
+    let tri = |p: [(f64, f64); 3]| p.map(|(x, y)| DVec2::new(x, y));
+    s.push_flat(&tri([(3.9, 3.7), (5.3, 4.1), (4.2, 5.6)]), 0.2, Vec3::X);
+    s.push_flat(&tri([(3.0, 3.0), (5.2, 3.6), (3.4, 5.1)]), 0.3, Vec3::Y);
+    s.push_flat(
+        &prefilter::geometry::clip::rect(-1.0, -1.0, 9.0, 9.0),
+        0.9,
+        Vec3::Z,
+    );
+    let budget = DEFAULT_PIECE_BUDGET as usize;
+    for f in FILTERS {
+        let c = DVec2::new(4.5, 4.5);
+        let (frags, geos, _) = record_at(&s, &[0, 1, 2], f, c);
+        assert!(geos[2].planes().is_empty() && !geos[2].is_empty());
+        let (mut a, mut b) = (GeometryScratch::default(), GeometryScratch::default());
+        let fast = visible_weights(&frags, &geos, f, c, budget, &mut a)
+            .unwrap()
+            .to_vec();
+        let plain = visible_weights_plain(&frags, &geos, f, c, budget, &mut b)
+            .unwrap()
+            .to_vec();
+        assert_eq!(fast[..2], plain[..2], "{f}");
+        assert_eq!(fast[2], 1.0 - (fast[0] + fast[1]), "{f}");
+        assert!(fast[2] > 0.0 && fast[2] < 1.0, "{f}: {}", fast[2]);
+        let bound = f64::from(f32::EPSILON) * (fast[0] + fast[1]) + 1e-12;
+        assert!(
+            (fast[2] - plain[2]).abs() <= bound,
+            "{f}: {} vs {}",
+            fast[2],
+            plain[2]
+        );
+    }
+}
+
 use proptest::prelude::*;
 
 proptest! {
@@ -261,37 +350,17 @@ proptest! {
 
     #[test]
     fn visible_pieces_never_exceed_f_nor_the_footprint(s in triangles(2..=7)) {
-        use prefilter::coverage::exact::coverage;
-        use prefilter::raster::records::fragment::Fragment;
         use prefilter::raster::records::geometry::{
-            DEFAULT_PIECE_BUDGET, FragmentGeometry, GeometryScratch, edge_planes, visible_weights,
+            DEFAULT_PIECE_BUDGET, GeometryScratch, visible_weights,
         };
         let f = Filter::Box;
         let mut scratch = GeometryScratch::default();
-        let mut order: Vec<usize> = (0..s.polygons.len()).collect();
-        order.sort_by(|&a, &b| s.polygons[a].depth.c.total_cmp(&s.polygons[b].depth.c));
+        let order = nearest_first(&s);
         let mut touched = 0;
         for j in 0..8 {
             for i in 0..8 {
                 let c = DVec2::new(i as f64 + 0.5, j as f64 + 0.5);
-                let (mut frags, mut geos, mut exact_f) = (vec![], vec![], vec![]);
-                for &k in &order {
-                    let p = &s.polygons[k];
-                    let pts = p.point_vec();
-                    let cov = coverage(&pts, f, c);
-                    if cov == 0.0 {
-                        continue;
-                    }
-                    frags.push(Fragment {
-                        depth: p.depth.c as f32,
-                        tie: k as u64,
-                        coverage: cov as f32,
-                        color: p.color.at(c.x, c.y),
-                        ..Fragment::default()
-                    });
-                    geos.push(FragmentGeometry::new(&pts, &edge_planes(&pts), p.depth, c, f.radius()));
-                    exact_f.push(cov);
-                }
+                let (frags, geos, exact_f) = record_at(&s, &order, f, c);
                 let w = visible_weights(&frags, &geos, f, c, DEFAULT_PIECE_BUDGET as usize, &mut scratch)
                     .expect("within budget");
                 let mut sum = 0.0;
@@ -316,40 +385,41 @@ proptest! {
 
     #[test]
     fn visible_weights_shortcut_equals_the_plain_path(s in triangles(1..=6), fi in 0usize..3) {
-        use prefilter::coverage::exact::coverage;
-        use prefilter::raster::records::fragment::Fragment;
         use prefilter::raster::records::geometry::{
-            DEFAULT_PIECE_BUDGET, FragmentGeometry, GeometryScratch, edge_planes,
-            visible_weights, visible_weights_plain,
+            DEFAULT_PIECE_BUDGET, GeometryScratch, visible_weights, visible_weights_plain,
         };
         let f = FILTERS[fi];
         let budget = DEFAULT_PIECE_BUDGET as usize;
         let (mut a, mut b) = (GeometryScratch::default(), GeometryScratch::default());
-        let mut order: Vec<usize> = (0..s.polygons.len()).collect();
-        order.sort_by(|&a, &b| s.polygons[a].depth.c.total_cmp(&s.polygons[b].depth.c));
+        let order = nearest_first(&s);
         for j in 0..8 {
             for i in 0..8 {
                 let c = DVec2::new(i as f64 + 0.25 * j as f64, j as f64 + 0.5);
-                let (mut frags, mut geos) = (vec![], vec![]);
-                for &k in &order {
-                    let p = &s.polygons[k];
-                    let pts = p.point_vec();
-                    frags.push(Fragment {
-                        depth: p.depth.c as f32,
-                        tie: k as u64,
-                        coverage: coverage(&pts, f, c) as f32,
-                        color: p.color.at(c.x, c.y),
-                        ..Fragment::default()
-                    });
-                    geos.push(FragmentGeometry::new(&pts, &edge_planes(&pts), p.depth, c, f.radius()));
-                }
+                let (frags, geos, _) = record_at(&s, &order, f, c);
                 let mut cases: Vec<std::ops::Range<usize>> = (0..frags.len()).map(|k| k..k + 1).collect();
                 cases.push(0..frags.len());
                 for range in cases {
                     let (fr, ge) = (&frags[range.clone()], &geos[range]);
-                    let fast = visible_weights(fr, ge, f, c, budget, &mut a).map(|w| w.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
-                    let plain = visible_weights_plain(fr, ge, f, c, budget, &mut b).map(|w| w.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
-                    prop_assert_eq!(fast, plain, "pixel {:?}, {:?}", c, ge);
+                    let fast = visible_weights(fr, ge, f, c, budget, &mut a).map(<[f64]>::to_vec);
+                    let plain = visible_weights_plain(fr, ge, f, c, budget, &mut b).map(<[f64]>::to_vec);
+                    let (fast, plain) = match (fast, plain) {
+                        (Ok(fast), Ok(plain)) => (fast, plain),
+                        (fast, plain) => {
+                            prop_assert_eq!(fast, plain, "pixel {:?}, {:?}", c, ge);
+                            continue;
+                        }
+                    };
+                    // Bit for bit, except the complement of a full last fragment.
+                    let Some(last) = fast.len().checked_sub(1) else { continue };
+                    let complemented = ge[last].planes().is_empty() && !ge[last].is_empty();
+                    for (k, (x, y)) in fast.iter().zip(&plain).enumerate() {
+                        if k == last && complemented {
+                            let bound = f64::from(f32::EPSILON) * fast[..last].iter().sum::<f64>() + 1e-12;
+                            prop_assert!((x - y).abs() <= bound, "pixel {:?}: {} vs {}", c, x, y);
+                        } else {
+                            prop_assert_eq!(x.to_bits(), y.to_bits(), "pixel {:?}, fragment {}, {:?}", c, k, ge);
+                        }
+                    }
                 }
             }
         }

@@ -143,12 +143,47 @@ const MAX_CUTS: usize = 2 + 2 * MAX_KNOTS;
 const MAX_KNOTS: usize = 32;
 
 /// The signed Green's-theorem term of one edge block at pixel centre `center`.
+///
+/// The polynomial kernels go through copies of [`edge_term_with`] specialised for their
+/// constant filter, knot count and rule length (the same operations in the same order, so the
+/// same bits; the tests hold every copy against the generic one).
 pub fn edge_term(filter: Filter, e: &EdgeBlock, center: DVec2) -> f64 {
     let p = plan(filter);
-    edge_term_with(filter, &p.knots, &p.rule, e, center)
+    match filter {
+        Filter::Box => edge_term_fixed::<2, 1>(Filter::Box, p, e, center),
+        Filter::Tent1 => edge_term_fixed::<3, 2>(Filter::Tent1, p, e, center),
+        Filter::Tent2 => edge_term_fixed::<3, 2>(Filter::Tent2, p, e, center),
+        Filter::Mitchell => edge_term_fixed::<5, 4>(Filter::Mitchell, p, e, center),
+        Filter::Gaussian => edge_term_with(filter, &p.knots, &p.rule.0, e, center),
+    }
 }
 
-fn edge_term_with(filter: Filter, knots: &[f64], rule: &Rule, e: &EdgeBlock, c: DVec2) -> f64 {
+/// [`edge_term_with`] for a plan of `K` knots and an `R`-point rule, inlined with the constant
+/// `filter` (the generic copy when the plan has other sizes).
+#[inline(always)]
+fn edge_term_fixed<const K: usize, const R: usize>(
+    filter: Filter,
+    p: &Plan,
+    e: &EdgeBlock,
+    c: DVec2,
+) -> f64 {
+    match (
+        <&[f64; K]>::try_from(p.knots.as_slice()),
+        <&[(f64, f64); R]>::try_from(p.rule.0.as_slice()),
+    ) {
+        (Ok(knots), Ok(rule)) => edge_term_with(filter, knots, rule, e, c),
+        _ => edge_term_with(filter, &p.knots, &p.rule.0, e, c),
+    }
+}
+
+#[inline(always)]
+fn edge_term_with(
+    filter: Filter,
+    knots: &[f64],
+    rule: &[(f64, f64)],
+    e: &EdgeBlock,
+    c: DVec2,
+) -> f64 {
     let r = filter.radius();
     let top = e.top - c;
     let bot = e.bottom - c;
@@ -182,7 +217,15 @@ fn edge_term_with(filter: Filter, knots: &[f64], rule: &Rule, e: &EdgeBlock, c: 
         }
     }
     let cuts = &mut cuts[..n];
-    cuts.sort_unstable_by(f64::total_cmp);
+    // At most a few cuts: an insertion sort, inlined (the order is the same as any sort's:
+    // `total_cmp` is a total order on the bits).
+    for i in 1..cuts.len() {
+        let mut j = i;
+        while j > 0 && cuts[j - 1].total_cmp(&cuts[j]).is_gt() {
+            cuts.swap(j - 1, j);
+            j -= 1;
+        }
+    }
     let mut acc = 0.0;
     for w in cuts.windows(2) {
         let (ta, tb) = (w[0], w[1]);
@@ -199,7 +242,7 @@ fn edge_term_with(filter: Filter, knots: &[f64], rule: &Rule, e: &EdgeBlock, c: 
         }
         let len = tb - ta;
         let mut q = 0.0;
-        for &(node, weight) in &rule.0 {
+        for &(node, weight) in rule {
             let t = ta + node * len;
             q += weight * s(top.x + t * d.x) * filter.eval(top.y + t * d.y);
         }
@@ -247,7 +290,7 @@ mod tests {
                 continue;
             };
             let got = edge_term(f, &e, DVec2::ZERO);
-            let want = edge_term_with(f, &fine_knots, &fine, &e, DVec2::ZERO);
+            let want = edge_term_with(f, &fine_knots, &fine.0, &e, DVec2::ZERO);
             worst = worst.max((got - want).abs());
         }
         println!("gaussian edge term, {GAUSSIAN_POINTS}-point rule vs 24-point: {worst:.2e}");

@@ -126,6 +126,7 @@ impl Filter {
     }
 
     /// Support radius `r` in pixels: `h(t) = 0` for `|t| ≥ r`.
+    #[inline]
     pub fn radius(self) -> f64 {
         match self {
             Filter::Box | Filter::Tent1 => 0.5,
@@ -135,6 +136,7 @@ impl Filter {
         }
     }
 
+    #[inline]
     fn pieces(self) -> Option<&'static [Piece]> {
         match self {
             Filter::Box => Some(&BOX_PIECES),
@@ -175,6 +177,7 @@ impl Filter {
     }
 
     /// `h(t)`, zero outside `(-r, r)`.
+    #[inline]
     pub fn eval(self, t: f64) -> f64 {
         let u = t.abs();
         if u >= self.radius() {
@@ -187,6 +190,7 @@ impl Filter {
     }
 
     /// The exact partial sum `S(t) = ∫_{-r}^{t} h`: 0 at `-r`, 1 at `r`, ½ at 0.
+    #[inline]
     pub fn partial_sum(self, t: f64) -> f64 {
         let r = self.radius();
         if t <= -r {

@@ -266,6 +266,17 @@ impl GeometryScratch {
 /// [`visible_weights_plain`]: nothing can hide it, and its region has area — the footprint
 /// itself, or the footprint cut by a line that [`FragmentGeometry::new`] saw with corners
 /// strictly on both sides, which leaves the clip at least three vertices — so it keeps its `F`.
+///
+/// A last fragment covering the whole footprint that every other fragment is in front of
+/// (no crossing depth planes with it) takes the rest of the footprint's weight,
+/// `1 − Σ_{i<n} w_i`, instead of integrating the footprint minus their regions piece by
+/// piece: the same region, because the visible parts of the nearer fragments partition the
+/// union of their regions. This changes the arithmetic: the nearer weights are sums of
+/// stored `F` (`f32`) and `f64` integrals, so the complement carries their rounding — it agrees
+/// with [`visible_weights_plain`]'s integral to `2⁻²³ Σ_{i<n} w_i + 10⁻¹²` (proptest), with the
+/// other weights bit for bit; in exchange the weights sum to the footprint's exactly up to one
+/// rounding (nothing of the background shows through a full surface), and fewer pieces are
+/// made.
 pub fn visible_weights<'s>(
     fragments: &[Fragment],
     geometry: &[FragmentGeometry],
@@ -286,16 +297,31 @@ pub fn visible_weights<'s>(
         });
         return Ok(&s.weights);
     }
-    visible_weights_plain(fragments, geometry, filter, center, budget, s)
+    weights_by_clipping(fragments, geometry, filter, center, budget, true, s)
 }
 
-/// [`visible_weights`] without the shortcut: every region clipped, every pair related.
+/// [`visible_weights`] without the shortcuts: every region clipped, every pair related.
 pub fn visible_weights_plain<'s>(
     fragments: &[Fragment],
     geometry: &[FragmentGeometry],
     filter: Filter,
     center: DVec2,
     budget: usize,
+    s: &'s mut GeometryScratch,
+) -> Result<&'s [f64], Fallback> {
+    weights_by_clipping(fragments, geometry, filter, center, budget, false, s)
+}
+
+/// The regions, the pairwise relations and the visible pieces of [`visible_weights_plain`];
+/// with `complement`, a full last fragment in front of nothing takes the weight left over
+/// ([`visible_weights`]).
+fn weights_by_clipping<'s>(
+    fragments: &[Fragment],
+    geometry: &[FragmentGeometry],
+    filter: Filter,
+    center: DVec2,
+    budget: usize,
+    complement: bool,
     s: &'s mut GeometryScratch,
 ) -> Result<&'s [f64], Fallback> {
     let n = fragments.len();
@@ -388,6 +414,19 @@ pub fn visible_weights_plain<'s>(
         });
         if !overlapped {
             s.weights.push(f64::from(fragments[j].coverage));
+            continue;
+        }
+        if complement
+            && j == n - 1
+            && own.is_empty()
+            && (0..j).all(|i| {
+                s.relation[j * n + i] == Relation::None
+                    && (s.relation[i * n + j] == Relation::Front
+                        || s.region_start[i + 1] - s.region_start[i] < 3)
+            })
+        {
+            s.weights
+                .push((1.0 - s.weights.iter().sum::<f64>()).max(0.0));
             continue;
         }
         let mut first = s.take();
