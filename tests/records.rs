@@ -300,6 +300,9 @@ proptest! {
         let masks = MaskCoverage::new(filter, [64, 256][bits]).unwrap();
         let poly = convex_polygon(center, radii, &angles);
         prop_assume!(poly.len() >= 3 && prefilter::geometry::clip::signed_area(&poly) > 1e-9);
+        // The polygon meets the 24 × 24 image (centre and radii can put it outside).
+        prop_assume!(poly.iter().any(|p| p.x > 0.0) && poly.iter().any(|p| p.x < 24.0));
+        prop_assume!(poly.iter().any(|p| p.y > 0.0) && poly.iter().any(|p| p.y < 24.0));
         let mut tiler = FilterTiler::new();
         let (mut row_mask, mut whole) = (vec![0u64; masks.words()], vec![0u64; masks.words()]);
         let mut checked = 0;

@@ -150,18 +150,19 @@ const MAX_KNOTS: usize = 32;
 pub fn edge_term(filter: Filter, e: &EdgeBlock, center: DVec2) -> f64 {
     let p = plan(filter);
     match filter {
-        Filter::Box => edge_term_fixed::<2, 1>(Filter::Box, p, e, center),
-        Filter::Tent1 => edge_term_fixed::<3, 2>(Filter::Tent1, p, e, center),
-        Filter::Tent2 => edge_term_fixed::<3, 2>(Filter::Tent2, p, e, center),
-        Filter::Mitchell => edge_term_fixed::<5, 4>(Filter::Mitchell, p, e, center),
-        Filter::Gaussian => edge_term_with(filter, &p.knots, &p.rule.0, e, center),
+        Filter::Box => edge_term_fixed::<2, 1, 6>(Filter::Box, p, e, center),
+        Filter::Tent1 => edge_term_fixed::<3, 2, 8>(Filter::Tent1, p, e, center),
+        Filter::Tent2 => edge_term_fixed::<3, 2, 8>(Filter::Tent2, p, e, center),
+        Filter::Mitchell => edge_term_fixed::<5, 4, 12>(Filter::Mitchell, p, e, center),
+        Filter::Gaussian => edge_term_with::<MAX_CUTS>(filter, &p.knots, &p.rule.0, e, center),
     }
 }
 
-/// [`edge_term_with`] for a plan of `K` knots and an `R`-point rule, inlined with the constant
-/// `filter` (the generic copy when the plan has other sizes).
+/// [`edge_term_with`] for a plan of `K` knots and an `R`-point rule, with room for the
+/// `C = 2 + 2K` cuts they can make, inlined with the constant `filter` (the generic copy when
+/// the plan has other sizes).
 #[inline(always)]
-fn edge_term_fixed<const K: usize, const R: usize>(
+fn edge_term_fixed<const K: usize, const R: usize, const C: usize>(
     filter: Filter,
     p: &Plan,
     e: &EdgeBlock,
@@ -171,13 +172,14 @@ fn edge_term_fixed<const K: usize, const R: usize>(
         <&[f64; K]>::try_from(p.knots.as_slice()),
         <&[(f64, f64); R]>::try_from(p.rule.0.as_slice()),
     ) {
-        (Ok(knots), Ok(rule)) => edge_term_with(filter, knots, rule, e, c),
-        _ => edge_term_with(filter, &p.knots, &p.rule.0, e, c),
+        (Ok(knots), Ok(rule)) if C == 2 + 2 * K => edge_term_with::<C>(filter, knots, rule, e, c),
+        _ => edge_term_with::<MAX_CUTS>(filter, &p.knots, &p.rule.0, e, c),
     }
 }
 
+/// The edge term with room for `C` cuts (ends and knot crossings; more are dropped).
 #[inline(always)]
-fn edge_term_with(
+fn edge_term_with<const C: usize>(
     filter: Filter,
     knots: &[f64],
     rule: &[(f64, f64)],
@@ -204,13 +206,13 @@ fn edge_term_with(
     let d = bot - top;
     let t_lo = ((-r - top.y) / d.y).max(0.0);
     let t_hi = ((r - top.y) / d.y).min(1.0);
-    let mut cuts = [0.0f64; MAX_CUTS];
+    let mut cuts = [0.0f64; C];
     cuts[0] = t_lo;
     cuts[1] = t_hi;
     let mut n = 2;
     for &k in knots {
         for t in [(k - top.y) / d.y, (k - top.x) / d.x] {
-            if t > t_lo && t < t_hi && n < MAX_CUTS {
+            if t > t_lo && t < t_hi && n < C {
                 cuts[n] = t;
                 n += 1;
             }
@@ -290,11 +292,39 @@ mod tests {
                 continue;
             };
             let got = edge_term(f, &e, DVec2::ZERO);
-            let want = edge_term_with(f, &fine_knots, &fine.0, &e, DVec2::ZERO);
+            let want = edge_term_with::<MAX_CUTS>(f, &fine_knots, &fine.0, &e, DVec2::ZERO);
             worst = worst.max((got - want).abs());
         }
         println!("gaussian edge term, {GAUSSIAN_POINTS}-point rule vs 24-point: {worst:.2e}");
         assert!(worst < 1e-13, "{worst}");
+    }
+
+    #[test]
+    fn specialised_edge_terms_equal_the_generic_one_bit_for_bit() {
+        // The plans have the sizes `edge_term` specialises for, so its fast copies are used.
+        let sizes = |f: Filter| (plan(f).knots.len(), plan(f).rule.0.len());
+        assert_eq!(sizes(Filter::Box), (2, 1));
+        assert_eq!(sizes(Filter::Tent1), (3, 2));
+        assert_eq!(sizes(Filter::Tent2), (3, 2));
+        assert_eq!(sizes(Filter::Mitchell), (5, 4));
+        let mut rng = crate::rng::SplitMix64(11);
+        let mut coord = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64 * 6.0 - 3.0;
+        for _ in 0..20_000 {
+            let (a, b) = (DVec2::new(coord(), coord()), DVec2::new(coord(), coord()));
+            let c = DVec2::new(coord() * 0.1, coord() * 0.1);
+            let Some(e) = EdgeBlock::new(a, b) else {
+                continue;
+            };
+            for f in Filter::ALL {
+                let p = plan(f);
+                let generic = edge_term_with::<MAX_CUTS>(f, &p.knots, &p.rule.0, &e, c);
+                assert_eq!(
+                    edge_term(f, &e, c).to_bits(),
+                    generic.to_bits(),
+                    "{f}: {a} {b}"
+                );
+            }
+        }
     }
 
     #[test]
