@@ -306,7 +306,7 @@ fn a_full_last_fragment_takes_the_rest_of_the_footprint() {
         let (frags, geos, _) = record_at(&s, &[0, 1, 2], f, c);
         assert!(geos[2].planes().is_empty() && !geos[2].is_empty());
         let (mut a, mut b) = (GeometryScratch::default(), GeometryScratch::default());
-        let fast = visible_weights(&frags, &geos, f, c, budget, &mut a)
+        let fast = visible_weights(&frags, &geos, f, c, budget, true, &mut a)
             .unwrap()
             .to_vec();
         let plain = visible_weights_plain(&frags, &geos, f, c, budget, &mut b)
@@ -315,7 +315,7 @@ fn a_full_last_fragment_takes_the_rest_of_the_footprint() {
         assert_eq!(fast[..2], plain[..2], "{f}");
         assert_eq!(fast[2], 1.0 - (fast[0] + fast[1]), "{f}");
         assert!(fast[2] > 0.0 && fast[2] < 1.0, "{f}: {}", fast[2]);
-        let bound = f64::from(f32::EPSILON) * (fast[0] + fast[1]) + 1e-12;
+        let bound = f64::from(f32::EPSILON) * (fast[0].abs() + fast[1].abs()) + 1e-12;
         assert!(
             (fast[2] - plain[2]).abs() <= bound,
             "{f}: {} vs {}",
@@ -361,7 +361,7 @@ proptest! {
             for i in 0..8 {
                 let c = DVec2::new(i as f64 + 0.5, j as f64 + 0.5);
                 let (frags, geos, exact_f) = record_at(&s, &order, f, c);
-                let w = visible_weights(&frags, &geos, f, c, DEFAULT_PIECE_BUDGET as usize, &mut scratch)
+                let w = visible_weights(&frags, &geos, f, c, DEFAULT_PIECE_BUDGET as usize, true, &mut scratch)
                     .expect("within budget");
                 let mut sum = 0.0;
                 for (k, &v) in w.iter().enumerate() {
@@ -400,7 +400,7 @@ proptest! {
                 cases.push(0..frags.len());
                 for range in cases {
                     let (fr, ge) = (&frags[range.clone()], &geos[range]);
-                    let fast = visible_weights(fr, ge, f, c, budget, &mut a).map(<[f64]>::to_vec);
+                    let fast = visible_weights(fr, ge, f, c, budget, true, &mut a).map(<[f64]>::to_vec);
                     let plain = visible_weights_plain(fr, ge, f, c, budget, &mut b).map(<[f64]>::to_vec);
                     let (fast, plain) = match (fast, plain) {
                         (Ok(fast), Ok(plain)) => (fast, plain),
@@ -414,7 +414,7 @@ proptest! {
                     let complemented = ge[last].planes().is_empty() && !ge[last].is_empty();
                     for (k, (x, y)) in fast.iter().zip(&plain).enumerate() {
                         if k == last && complemented {
-                            let bound = f64::from(f32::EPSILON) * fast[..last].iter().sum::<f64>() + 1e-12;
+                            let bound = f64::from(f32::EPSILON) * fast[..last].iter().map(|w| w.abs()).sum::<f64>() + 1e-12;
                             prop_assert!((x - y).abs() <= bound, "pixel {:?}: {} vs {}", c, x, y);
                         } else {
                             prop_assert_eq!(x.to_bits(), y.to_bits(), "pixel {:?}, fragment {}, {:?}", c, k, ge);

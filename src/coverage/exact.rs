@@ -210,13 +210,19 @@ fn edge_term_with<const C: usize>(
     cuts[0] = t_lo;
     cuts[1] = t_hi;
     let mut n = 2;
-    for &k in knots {
-        for t in [(k - top.y) / d.y, (k - top.x) / d.x] {
-            if t > t_lo && t < t_hi && n < C {
-                cuts[n] = t;
-                n += 1;
-            }
+    let mut cut = |t: f64| {
+        if t > t_lo && t < t_hi && n < C {
+            cuts[n] = t;
+            n += 1;
         }
+    };
+    for &k in knots {
+        // At `y = ±r` the parameter is `t_lo` or `t_hi` before clamping: never strictly
+        // between them, so not computed.
+        if k != -r && k != r {
+            cut((k - top.y) / d.y);
+        }
+        cut((k - top.x) / d.x);
     }
     let cuts = &mut cuts[..n];
     // At most a few cuts: an insertion sort, inlined (the order is the same as any sort's:

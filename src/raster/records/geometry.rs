@@ -32,7 +32,9 @@
 //! from a convex piece clips the piece against each half-plane in turn, keeping the part
 //! outside as a new piece (`geometry::clip`), so `V_j` is a list of disjoint convex pieces, each
 //! integrated with the exact evaluator (§5, [`exact::coverage`]) — exact for every kernel and
-//! any footprint width. A fragment that nothing nearer touches keeps its `F`.
+//! any footprint width. A fragment that nothing nearer touches keeps its `F`; with exact `F`,
+//! a full last fragment that everything else is in front of takes `1 − Σ` of the others'
+//! weights instead of its pieces' integrals (the same region; [`visible_weights`]).
 //!
 //! **Near-parallel and coincident edges** (the rule that keeps pieces from overlapping):
 //! vertices are classified by the exact sign of the half-plane (no tolerance), with points on
@@ -267,22 +269,25 @@ impl GeometryScratch {
 /// itself, or the footprint cut by a line that [`FragmentGeometry::new`] saw with corners
 /// strictly on both sides, which leaves the clip at least three vertices — so it keeps its `F`.
 ///
-/// A last fragment covering the whole footprint that every other fragment is in front of
-/// (no crossing depth planes with it) takes the rest of the footprint's weight,
-/// `1 − Σ_{i<n} w_i`, instead of integrating the footprint minus their regions piece by
-/// piece: the same region, because the visible parts of the nearer fragments partition the
-/// union of their regions. This changes the arithmetic: the nearer weights are sums of
-/// stored `F` (`f32`) and `f64` integrals, so the complement carries their rounding — it agrees
-/// with [`visible_weights_plain`]'s integral to `2⁻²³ Σ_{i<n} w_i + 10⁻¹²` (proptest), with the
-/// other weights bit for bit; in exchange the weights sum to the footprint's exactly up to one
-/// rounding (nothing of the background shows through a full surface), and fewer pieces are
-/// made.
+/// When the fragments' `F` are exact (`exact_f`: [`crate::coverage::CoverageMode::Exact`]), a
+/// last fragment covering the whole footprint that every other fragment is in front of (no
+/// crossing depth planes with it) takes the rest of the footprint's weight, `1 − Σ_{i<n} w_i`,
+/// instead of integrating the footprint minus their regions piece by piece: the same region,
+/// because the visible parts of the nearer fragments partition the union of their regions,
+/// and `∫h = 1` over the footprint. This changes the arithmetic: the nearer weights are stored
+/// `F` (`f32`) and `f64` integrals, so the complement carries their rounding — it agrees with
+/// [`visible_weights_plain`]'s integral to `2⁻²³ Σ_{i<n} |w_i| + 10⁻¹²` (proptest), the other
+/// weights bit for bit; in exchange the weights sum to the footprint's up to one rounding
+/// (no background shows through a full surface), and fewer pieces are made. With approximate
+/// `F` (tables, masks) the complement would move their error onto the back surface, so it is
+/// not taken.
 pub fn visible_weights<'s>(
     fragments: &[Fragment],
     geometry: &[FragmentGeometry],
     filter: Filter,
     center: DVec2,
     budget: usize,
+    exact_f: bool,
     s: &'s mut GeometryScratch,
 ) -> Result<&'s [f64], Fallback> {
     if let ([f], [g]) = (fragments, geometry)
@@ -297,7 +302,7 @@ pub fn visible_weights<'s>(
         });
         return Ok(&s.weights);
     }
-    weights_by_clipping(fragments, geometry, filter, center, budget, true, s)
+    weights_by_clipping(fragments, geometry, filter, center, budget, exact_f, s)
 }
 
 /// [`visible_weights`] without the shortcuts: every region clipped, every pair related.
@@ -425,8 +430,7 @@ fn weights_by_clipping<'s>(
                         || s.region_start[i + 1] - s.region_start[i] < 3)
             })
         {
-            s.weights
-                .push((1.0 - s.weights.iter().sum::<f64>()).max(0.0));
+            s.weights.push(1.0 - s.weights.iter().sum::<f64>());
             continue;
         }
         let mut first = s.take();
@@ -549,10 +553,11 @@ pub fn resolve(
     filter: Filter,
     center: DVec2,
     budget: usize,
+    exact_f: bool,
     background: Vec3,
     s: &mut GeometryScratch,
 ) -> Result<Vec3, Fallback> {
-    let weights = visible_weights(fragments, geometry, filter, center, budget, s)?;
+    let weights = visible_weights(fragments, geometry, filter, center, budget, exact_f, s)?;
     let mut color = Vec3::ZERO;
     let mut taken = 0.0f64;
     for (f, &w) in fragments.iter().zip(weights) {

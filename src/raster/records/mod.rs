@@ -736,6 +736,7 @@ impl Band {
                     resolve.filter,
                     c,
                     options.budget as usize,
+                    options.coverage == CoverageMode::Exact,
                     resolve.background,
                     &mut geometry_scratch,
                 ) {
