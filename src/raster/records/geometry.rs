@@ -32,7 +32,9 @@
 //! from a convex piece clips the piece against each half-plane in turn, keeping the part
 //! outside as a new piece (`geometry::clip`), so `V_j` is a list of disjoint convex pieces, each
 //! integrated with the exact evaluator (§5, [`exact::coverage`]) — exact for every kernel and
-//! any footprint width. A fragment that nothing nearer touches keeps its `F`.
+//! any footprint width. A fragment that nothing nearer touches keeps its `F`; with exact `F`,
+//! a full last fragment that everything else is in front of takes `1 − Σ` of the others'
+//! weights instead of its pieces' integrals (the same region; [`visible_weights`]).
 //!
 //! **Near-parallel and coincident edges** (the rule that keeps pieces from overlapping):
 //! vertices are classified by the exact sign of the half-plane (no tolerance), with points on
@@ -266,12 +268,26 @@ impl GeometryScratch {
 /// [`visible_weights_plain`]: nothing can hide it, and its region has area — the footprint
 /// itself, or the footprint cut by a line that [`FragmentGeometry::new`] saw with corners
 /// strictly on both sides, which leaves the clip at least three vertices — so it keeps its `F`.
+///
+/// When the fragments' `F` are exact (`exact_f`: [`crate::coverage::CoverageMode::Exact`]), a
+/// last fragment covering the whole footprint that every other fragment is in front of (no
+/// crossing depth planes with it) takes the rest of the footprint's weight, `1 − Σ_{i<n} w_i`,
+/// instead of integrating the footprint minus their regions piece by piece: the same region,
+/// because the visible parts of the nearer fragments partition the union of their regions,
+/// and `∫h = 1` over the footprint. This changes the arithmetic: the nearer weights are stored
+/// `F` (`f32`) and `f64` integrals, so the complement carries their rounding — it agrees with
+/// [`visible_weights_plain`]'s integral to `2⁻²³ Σ_{i<n} |w_i| + 10⁻¹²` (proptest), the other
+/// weights bit for bit; in exchange the weights sum to the footprint's up to one rounding
+/// (no background shows through a full surface), and fewer pieces are made. With approximate
+/// `F` (tables, masks) the complement would move their error onto the back surface, so it is
+/// not taken.
 pub fn visible_weights<'s>(
     fragments: &[Fragment],
     geometry: &[FragmentGeometry],
     filter: Filter,
     center: DVec2,
     budget: usize,
+    exact_f: bool,
     s: &'s mut GeometryScratch,
 ) -> Result<&'s [f64], Fallback> {
     if let ([f], [g]) = (fragments, geometry)
@@ -286,16 +302,31 @@ pub fn visible_weights<'s>(
         });
         return Ok(&s.weights);
     }
-    visible_weights_plain(fragments, geometry, filter, center, budget, s)
+    weights_by_clipping(fragments, geometry, filter, center, budget, exact_f, s)
 }
 
-/// [`visible_weights`] without the shortcut: every region clipped, every pair related.
+/// [`visible_weights`] without the shortcuts: every region clipped, every pair related.
 pub fn visible_weights_plain<'s>(
     fragments: &[Fragment],
     geometry: &[FragmentGeometry],
     filter: Filter,
     center: DVec2,
     budget: usize,
+    s: &'s mut GeometryScratch,
+) -> Result<&'s [f64], Fallback> {
+    weights_by_clipping(fragments, geometry, filter, center, budget, false, s)
+}
+
+/// The regions, the pairwise relations and the visible pieces of [`visible_weights_plain`];
+/// with `complement`, a full last fragment in front of nothing takes the weight left over
+/// ([`visible_weights`]).
+fn weights_by_clipping<'s>(
+    fragments: &[Fragment],
+    geometry: &[FragmentGeometry],
+    filter: Filter,
+    center: DVec2,
+    budget: usize,
+    complement: bool,
     s: &'s mut GeometryScratch,
 ) -> Result<&'s [f64], Fallback> {
     let n = fragments.len();
@@ -388,6 +419,18 @@ pub fn visible_weights_plain<'s>(
         });
         if !overlapped {
             s.weights.push(f64::from(fragments[j].coverage));
+            continue;
+        }
+        if complement
+            && j == n - 1
+            && own.is_empty()
+            && (0..j).all(|i| {
+                s.relation[j * n + i] == Relation::None
+                    && (s.relation[i * n + j] == Relation::Front
+                        || s.region_start[i + 1] - s.region_start[i] < 3)
+            })
+        {
+            s.weights.push(1.0 - s.weights.iter().sum::<f64>());
             continue;
         }
         let mut first = s.take();
@@ -510,10 +553,11 @@ pub fn resolve(
     filter: Filter,
     center: DVec2,
     budget: usize,
+    exact_f: bool,
     background: Vec3,
     s: &mut GeometryScratch,
 ) -> Result<Vec3, Fallback> {
-    let weights = visible_weights(fragments, geometry, filter, center, budget, s)?;
+    let weights = visible_weights(fragments, geometry, filter, center, budget, exact_f, s)?;
     let mut color = Vec3::ZERO;
     let mut taken = 0.0f64;
     for (f, &w) in fragments.iter().zip(weights) {
