@@ -323,6 +323,31 @@ fn a_full_last_fragment_takes_the_rest_of_the_footprint() {
             plain[2]
         );
     }
+    // Mitchell's negative lobes: a surface ending 1.5 px right of the centre weighs more than
+    // the footprint, and the square behind it gets the negative rest.
+    let mut s = ScreenScene::new(8, 8, Vec3::ZERO);
+    s.push_flat(
+        &tri([(-20.0, -20.0), (6.0, -20.0), (6.0, 40.0)]),
+        0.2,
+        Vec3::X,
+    );
+    s.push_flat(
+        &prefilter::geometry::clip::rect(-1.0, -1.0, 9.0, 9.0),
+        0.9,
+        Vec3::Z,
+    );
+    let (f, c) = (Filter::Mitchell, DVec2::new(4.5, 4.5));
+    let (frags, geos, _) = record_at(&s, &[0, 1], f, c);
+    let (mut a, mut b) = (GeometryScratch::default(), GeometryScratch::default());
+    let fast = visible_weights(&frags, &geos, f, c, budget, true, &mut a)
+        .unwrap()
+        .to_vec();
+    let plain = visible_weights_plain(&frags, &geos, f, c, budget, &mut b)
+        .unwrap()
+        .to_vec();
+    assert!(fast[0] > 1.0 && fast[1] < 0.0, "{fast:?}");
+    assert_eq!(fast[1], 1.0 - fast[0]);
+    assert!((fast[1] - plain[1]).abs() <= f64::from(f32::EPSILON) * fast[0] + 1e-12);
 }
 
 use proptest::prelude::*;

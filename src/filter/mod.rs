@@ -147,6 +147,12 @@ impl Filter {
         }
     }
 
+    /// True when `h ≥ 0` everywhere (every kernel but Mitchell's): no region weighs less than
+    /// zero.
+    pub fn is_nonnegative(self) -> bool {
+        self != Filter::Mitchell
+    }
+
     /// Highest polynomial degree of `h` on a piece between knots, or `None` when `h` is not
     /// piecewise polynomial (Gaussian).
     pub fn polynomial_degree(self) -> Option<u32> {

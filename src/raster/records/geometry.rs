@@ -277,8 +277,9 @@ impl GeometryScratch {
 /// and `∫h = 1` over the footprint. This changes the arithmetic: the nearer weights are stored
 /// `F` (`f32`) and `f64` integrals, so the complement carries their rounding — it agrees with
 /// [`visible_weights_plain`]'s integral to `2⁻²³ Σ_{i<n} |w_i| + 10⁻¹²` (proptest), the other
-/// weights bit for bit; in exchange the weights sum to the footprint's up to one rounding
-/// (no background shows through a full surface), and fewer pieces are made. With approximate
+/// weights bit for bit (for a non-negative kernel it is clamped at zero, which only brings it
+/// nearer); in exchange the weights sum to the footprint's up to one rounding (no background
+/// shows through a full surface), and fewer pieces are made. With approximate
 /// `F` (tables, masks) the complement would move their error onto the back surface, so it is
 /// not taken.
 pub fn visible_weights<'s>(
@@ -430,7 +431,13 @@ fn weights_by_clipping<'s>(
                         || s.region_start[i + 1] - s.region_start[i] < 3)
             })
         {
-            s.weights.push(1.0 - s.weights.iter().sum::<f64>());
+            let rest = 1.0 - s.weights.iter().sum::<f64>();
+            // The stored F round: the rest can dip below zero where a kernel cannot.
+            s.weights.push(if filter.is_nonnegative() {
+                rest.max(0.0)
+            } else {
+                rest
+            });
             continue;
         }
         let mut first = s.take();
