@@ -300,18 +300,18 @@ fn a_full_last_fragment_takes_the_rest_of_the_footprint() {
         0.9,
         Vec3::Z,
     );
-    let budget = DEFAULT_PIECE_BUDGET as usize;
-    for f in FILTERS {
-        let c = DVec2::new(4.5, 4.5);
-        let (frags, geos, _) = record_at(&s, &[0, 1, 2], f, c);
-        assert!(geos[2].planes().is_empty() && !geos[2].is_empty());
+    // The fast and the plain weights at the pixel (4, 4), and the geometry.
+    let both = |s: &ScreenScene, order: &[usize], f: Filter| {
+        let (budget, c) = (DEFAULT_PIECE_BUDGET as usize, DVec2::new(4.5, 4.5));
+        let (frags, geos, _) = record_at(s, order, f, c);
         let (mut a, mut b) = (GeometryScratch::default(), GeometryScratch::default());
-        let fast = visible_weights(&frags, &geos, f, c, budget, true, &mut a)
-            .unwrap()
-            .to_vec();
-        let plain = visible_weights_plain(&frags, &geos, f, c, budget, &mut b)
-            .unwrap()
-            .to_vec();
+        let fast = visible_weights(&frags, &geos, f, c, budget, true, &mut a).map(<[f64]>::to_vec);
+        let plain = visible_weights_plain(&frags, &geos, f, c, budget, &mut b).map(<[f64]>::to_vec);
+        (fast.unwrap(), plain.unwrap(), geos)
+    };
+    for f in FILTERS {
+        let (fast, plain, geos) = both(&s, &[0, 1, 2], f);
+        assert!(geos[2].planes().is_empty() && !geos[2].is_empty());
         assert_eq!(fast[..2], plain[..2], "{f}");
         assert_eq!(fast[2], 1.0 - (fast[0] + fast[1]), "{f}");
         assert!(fast[2] > 0.0 && fast[2] < 1.0, "{f}: {}", fast[2]);
@@ -336,15 +336,7 @@ fn a_full_last_fragment_takes_the_rest_of_the_footprint() {
         0.9,
         Vec3::Z,
     );
-    let (f, c) = (Filter::Mitchell, DVec2::new(4.5, 4.5));
-    let (frags, geos, _) = record_at(&s, &[0, 1], f, c);
-    let (mut a, mut b) = (GeometryScratch::default(), GeometryScratch::default());
-    let fast = visible_weights(&frags, &geos, f, c, budget, true, &mut a)
-        .unwrap()
-        .to_vec();
-    let plain = visible_weights_plain(&frags, &geos, f, c, budget, &mut b)
-        .unwrap()
-        .to_vec();
+    let (fast, plain, _) = both(&s, &[0, 1], Filter::Mitchell);
     assert!(fast[0] > 1.0 && fast[1] < 0.0, "{fast:?}");
     assert_eq!(fast[1], 1.0 - fast[0]);
     assert!((fast[1] - plain[1]).abs() <= f64::from(f32::EPSILON) * fast[0] + 1e-12);
