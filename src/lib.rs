@@ -14,6 +14,7 @@ pub mod geometry;
 pub mod imaging;
 pub mod lab;
 pub mod metrics;
+pub mod ordered;
 pub mod raster;
 pub mod rng;
 pub mod scene;

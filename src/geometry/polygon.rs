@@ -26,11 +26,38 @@ pub struct Plane {
     pub c: f64,
 }
 
+/// A [`Plane`] along one row `y` ([`Plane::along_row`]): [`Self::at`] is [`Plane::at`] bit
+/// for bit (the same operations in the same order).
+#[derive(Clone, Copy, Debug)]
+pub struct PlaneRow {
+    a: f64,
+    by: f64,
+    c: f64,
+}
+
+impl PlaneRow {
+    /// The value at `(x, y)`.
+    #[inline]
+    pub fn at(&self, x: f64) -> f64 {
+        self.a * x + self.by + self.c
+    }
+}
+
 impl Plane {
     /// Value at `(x, y)`.
     #[inline]
     pub fn at(&self, x: f64, y: f64) -> f64 {
         self.a * x + self.b * y + self.c
+    }
+
+    /// The plane along the row `y`, `b·y` taken once.
+    #[inline]
+    pub fn along_row(&self, y: f64) -> PlaneRow {
+        PlaneRow {
+            a: self.a,
+            by: self.b * y,
+            c: self.c,
+        }
     }
 
     /// The least-squares plane through `(x, y, value)` triples: exact when the values are
@@ -274,5 +301,22 @@ impl ScreenScene {
             color: ColorPlane::constant(color),
         });
         Some(id)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    proptest::proptest! {
+        /// Along a row the plane has its values, bit for bit.
+        #[test]
+        fn row_values_equal_the_planes(
+            plane in (-1e3f64..1e3, -1e3f64..1e3, -1e6f64..1e6),
+            (x, y) in (-1e4f64..1e4, -1e4f64..1e4),
+        ) {
+            let plane = Plane { a: plane.0, b: plane.1, c: plane.2 };
+            proptest::prop_assert_eq!(plane.along_row(y).at(x).to_bits(), plane.at(x, y).to_bits());
+        }
     }
 }

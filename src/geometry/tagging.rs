@@ -32,6 +32,7 @@ use rayon::prelude::*;
 use super::adjacency::{Adjacency, edge_offsets};
 use super::floor::{ceil_i64, floor_i64};
 use super::{Facing, ScreenPolygon, ScreenScene};
+use crate::ordered::ordered_bits_f64;
 
 /// Thresholds for tagging small and thin polygons.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -677,7 +678,7 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, D
                 keys.clear();
                 keys.extend(
                     bin.iter()
-                        .map(|&k| (total_order_key(shapes[k as usize].bounds[0]), k)),
+                        .map(|&k| (ordered_bits_f64(shapes[k as usize].bounds[0]), k)),
                 );
                 keys.sort_unstable();
                 order.clear();
@@ -719,12 +720,6 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, D
     found.concat()
 }
 
-/// `x`'s bits mapped so that unsigned order is the order of [`f64::total_cmp`].
-fn total_order_key(x: f64) -> u64 {
-    let b = x.to_bits();
-    if b >> 63 == 1 { !b } else { b | 1 << 63 }
-}
-
 /// The parameter range `[t0, t1]` of `a + t(b − a)`, `t ∈ [0, 1]`, with `y0 ≤ y ≤ y1`.
 fn segment_y_range(a: DVec2, b: DVec2, y0: f64, y1: f64) -> (f64, f64) {
     let dy = b.y - a.y;
@@ -744,30 +739,6 @@ fn segment_y_range(a: DVec2, b: DVec2, y0: f64, y1: f64) -> (f64, f64) {
 mod tests {
     use super::*;
     use glam::Vec3;
-
-    #[test]
-    fn total_order_keys_sort_as_total_cmp() {
-        let mut rng = crate::rng::SplitMix64(11);
-        let mut xs: Vec<f64> = (0..2000).map(|_| f64::from_bits(rng.next_u64())).collect();
-        xs.extend([
-            0.0,
-            -0.0,
-            1.0,
-            -1.0,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NAN,
-            -f64::NAN,
-        ]);
-        for a in &xs {
-            for b in xs.iter().step_by(7) {
-                assert_eq!(
-                    total_order_key(*a).cmp(&total_order_key(*b)),
-                    a.total_cmp(b)
-                );
-            }
-        }
-    }
 
     #[test]
     fn a_lone_square_tags_its_outline_only() {

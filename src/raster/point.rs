@@ -56,9 +56,7 @@ impl DepthKey {
     /// extrapolation still sort correctly.
     #[inline]
     pub fn new(z: f64, id: PolygonId) -> Self {
-        DepthKey(
-            (u64::from(super::records::fragment::ordered_bits(z as f32)) << 32) | u64::from(id),
-        )
+        DepthKey((u64::from(crate::ordered::ordered_bits(z as f32)) << 32) | u64::from(id))
     }
 
     /// The polygon id, or `None` for the background.

@@ -5,6 +5,8 @@
 
 use glam::Vec3;
 
+use crate::ordered::ordered_bits;
+
 /// One polygon's contribution to one record.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Fragment {
@@ -36,13 +38,6 @@ impl OrderKey {
     pub fn new(depth: f32, tie: u64) -> Self {
         OrderKey(ordered_bits(depth), tie)
     }
-}
-
-/// Maps an `f32` to a `u32` whose unsigned order is the float's total order.
-#[inline]
-pub fn ordered_bits(v: f32) -> u32 {
-    let b = v.to_bits();
-    if b >> 31 == 1 { !b } else { b | 0x8000_0000 }
 }
 
 impl Fragment {
@@ -82,14 +77,6 @@ impl FixedSum {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn ordered_bits_follow_float_order() {
-        let v = [-2.0f32, -0.5, -0.0, 0.0, 1e-9, 0.5, 1.0, f32::INFINITY];
-        for w in v.windows(2) {
-            assert!(ordered_bits(w[0]) <= ordered_bits(w[1]), "{w:?}");
-        }
-    }
 
     #[test]
     fn fixed_sums_do_not_depend_on_order() {

@@ -36,7 +36,7 @@ use std::ops::Range;
 use glam::DVec2;
 use rayon::prelude::*;
 
-use self::fragment::{Fragment, OrderKey, ordered_bits};
+use self::fragment::{Fragment, OrderKey};
 use self::geometry::{FragmentGeometry, GeometryScratch, edge_planes};
 use self::resolve::{SampleWeights, Scratch};
 use self::store::{PixelRank, RecordId, RecordStore};
@@ -51,6 +51,7 @@ use crate::geometry::clip::HalfPlane;
 use crate::geometry::tagging::{TagOptions, Tags};
 use crate::geometry::{Plane, ScreenPolygon, ScreenScene};
 use crate::imaging::LinearImage;
+use crate::ordered::ordered_bits;
 
 /// Which depth a fragment keeps.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -241,32 +242,6 @@ impl PolygonSetup {
     #[inline]
     fn depth_range(&self, z: f64) -> (f32, f32) {
         ((z - self.spread) as f32, (z + self.spread) as f32)
-    }
-}
-
-/// A depth plane along one pixel row `y`, with `b·y` taken once: [`Self::at`] is
-/// [`Plane::at`] bit for bit (the same operations in the same order).
-#[derive(Clone, Copy, Debug)]
-struct RowDepth {
-    a: f64,
-    by: f64,
-    c: f64,
-}
-
-impl RowDepth {
-    #[inline]
-    fn new(plane: &Plane, y: f64) -> Self {
-        Self {
-            a: plane.a,
-            by: plane.b * y,
-            c: plane.c,
-        }
-    }
-
-    /// The plane's depth at `(x, y)`.
-    #[inline]
-    fn at(&self, x: f64) -> f64 {
-        self.a * x + self.by + self.c
     }
 }
 
@@ -634,7 +609,7 @@ impl Band {
                 w,
                 self.rows.clone(),
                 |row| {
-                    let row_depth = RowDepth::new(&poly.depth, row.y as f64 + 0.5);
+                    let row_depth = poly.depth.along_row(row.y as f64 + 0.5);
                     shared.for_each_tagged(row.y, row.interior.clone(), |i, rec| {
                         store.offer_cull(
                             rec - first,
@@ -658,7 +633,7 @@ impl Band {
             let (store, first, culls) = (&self.store, self.first, &mut self.culls);
             let mut window = Window::EMPTY;
             self.footprint_rows.rows(slot, self.rows.clone(), |row| {
-                let row_depth = RowDepth::new(&poly.depth, row.y as f64 + 0.5);
+                let row_depth = poly.depth.along_row(row.y as f64 + 0.5);
                 shared.for_each_tagged(row.y, row.span.clone(), |i, rec| {
                     if store.is_hidden(
                         rec - first,
@@ -692,7 +667,7 @@ impl Band {
                 let columns =
                     row.span.start.max(window.columns.start)..row.span.end.min(window.columns.end);
                 let cy = row.y as f64 + 0.5;
-                let row_depth = RowDepth::new(&poly.depth, cy);
+                let row_depth = poly.depth.along_row(cy);
                 shared.for_each_tagged(row.y, columns, |i, rec| {
                     let rec = rec - first;
                     let x = i as f64 + 0.5;
@@ -998,19 +973,6 @@ mod tests {
         assert_eq!(ra.image.pixels, rb.image.pixels);
         // An untagged pixel of the overlap, far from every edge: the z-buffer's choice.
         assert_eq!(ra.image.get(14, 14), winner);
-    }
-
-    proptest::proptest! {
-        /// The row's depth is the plane's, bit for bit.
-        #[test]
-        fn row_depths_equal_the_planes_depths(
-            plane in (-1e3f64..1e3, -1e3f64..1e3, -1e6f64..1e6),
-            (x, y) in (-1e4f64..1e4, -1e4f64..1e4),
-        ) {
-            let plane = Plane { a: plane.0, b: plane.1, c: plane.2 };
-            let row = RowDepth::new(&plane, y);
-            proptest::prop_assert_eq!(row.at(x).to_bits(), plane.at(x, y).to_bits());
-        }
     }
 
     #[test]
