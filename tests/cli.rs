@@ -5,7 +5,7 @@
 //! exits non-zero with a message that names the culprit and the reason, never a panic
 //! (DESIGN §10).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 use prefilter::filter::Filter;
@@ -17,13 +17,7 @@ use serde_json::{Value, json};
 
 mod common;
 
-use common::{Doc, UNSIGNED_SHORT};
-
-fn temp_dir(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("prefilter-cli-{}-{test}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use common::{Doc, TempDir, UNSIGNED_SHORT};
 
 fn prefilter(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_prefilter"))
@@ -57,7 +51,7 @@ fn path_str(p: &Path) -> &str {
 
 #[test]
 fn render_builtin_writes_png_and_exr_of_the_requested_size() {
-    let dir = temp_dir("images");
+    let dir = TempDir::new("cli", "images");
     let (png, exr) = (dir.join("cube.png"), dir.join("cube.exr"));
     for path in [&png, &exr] {
         let out = prefilter(&[
@@ -96,7 +90,7 @@ fn render_builtin_writes_png_and_exr_of_the_requested_size() {
 
 #[test]
 fn stats_json_lists_the_phases() {
-    let dir = temp_dir("stats");
+    let dir = TempDir::new("cli", "stats");
     let (png, stats) = (dir.join("edge.png"), dir.join("stats.json"));
     let out = prefilter(&[
         "render",
@@ -152,7 +146,7 @@ fn triangle_doc(position: [f32; 3]) -> Doc {
 
 #[test]
 fn render_gltf_file_with_scene_and_camera_flags() {
-    let dir = temp_dir("gltf");
+    let dir = TempDir::new("cli", "gltf");
     let glb = dir.join("tri.glb");
     std::fs::write(&glb, triangle_doc([0.0, 0.0, 0.0]).glb()).unwrap();
     let png = dir.join("tri.png");
@@ -202,7 +196,7 @@ fn render_gltf_file_with_scene_and_camera_flags() {
 
 #[test]
 fn broken_gltf_files_fail_with_the_file_name_and_the_reason() {
-    let dir = temp_dir("broken");
+    let dir = TempDir::new("cli", "broken");
     let out_png = dir.join("out.png");
     let good = triangle_doc([0.0, 0.0, 0.0]);
     let mut unknown_ext = good.clone();
@@ -285,7 +279,7 @@ fn unknown_scene_and_method_are_explained() {
 
 #[test]
 fn huge_image_is_refused_up_front() {
-    let dir = temp_dir("huge");
+    let dir = TempDir::new("cli", "huge");
     let png = dir.join("huge.png");
     let start = std::time::Instant::now();
     for scene in ["rounded-cube", "tessellated-plane"] {
@@ -340,7 +334,7 @@ fn scenes_lists_every_builtin() {
 
 #[test]
 fn records_knob_flags_equal_the_spec_options() {
-    let dir = temp_dir("knobs");
+    let dir = TempDir::new("cli", "knobs");
     let flags = dir.join("flags.exr");
     let spec = dir.join("spec.exr");
     let out = prefilter(&[

@@ -1,6 +1,6 @@
-//! Tests of the glTF loader (`prefilter::scene::gltf`). Every test writes its own small glTF
-//! files (JSON through serde_json, buffers by hand) into a directory under the system temp
-//! dir, loads them, and checks the scene against the geometry it intended: exact positions,
+//! Tests of the glTF loader (`prefilter::scene::gltf`). Every test builds its own small glTF
+//! files (JSON through serde_json, buffers by hand), in memory or on disk in a
+//! `common::TempDir` (removed when the test passes), loads them, and checks the scene against the geometry it intended: exact positions,
 //! windings by signed area, areas against closed forms, cameras against
 //! `Camera::pixel_orthographic`. Broken files must each give their own error variant with the
 //! file name in the message; mutated files must never panic.
@@ -16,13 +16,7 @@ use serde_json::{Value, json};
 
 mod common;
 
-use common::{Doc, FLOAT, UNSIGNED_BYTE, UNSIGNED_INT, UNSIGNED_SHORT};
-
-fn temp_dir(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("prefilter-gltf-{}-{test}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use common::{Doc, FLOAT, TempDir, UNSIGNED_BYTE, UNSIGNED_INT, UNSIGNED_SHORT};
 
 fn load_bytes(bytes: &[u8]) -> Result<Loaded, GltfError> {
     gltf::load_slice(bytes, None, "test.gltf", &LoadOptions::DEFAULT)
@@ -61,9 +55,9 @@ fn triangle_doc() -> Doc {
 
 #[test]
 fn triangle_loads_from_external_bin_data_uri_and_glb() {
-    let dir = temp_dir("containers");
+    let dir = TempDir::new("gltf", "containers");
     let d = triangle_doc();
-    let external = d.write_external(&dir, "tri");
+    let external = d.write_external(dir.path(), "tri");
     let data_uri = dir.join("tri_data.gltf");
     std::fs::write(&data_uri, d.data_uri()).unwrap();
     let glb = dir.join("tri.glb");
@@ -1030,7 +1024,8 @@ fn memory_bound_refuses_up_front() {
         matches!(err, GltfError::TooLarge { limit: 100, .. }),
         "{err}"
     );
-    let path = temp_dir("memory").join("small.glb");
+    let dir = TempDir::new("gltf", "memory");
+    let path = dir.join("small.glb");
     std::fs::write(&path, &small).unwrap();
     let err = gltf::load(&path, &LoadOptions::DEFAULT.with_max_bytes(50)).unwrap_err();
     assert!(
@@ -1097,7 +1092,7 @@ fn write_broken(dir: &Path, name: &str, case: Broken) -> PathBuf {
 #[test]
 fn broken_files_give_specific_errors_naming_the_file() {
     type Check = fn(&GltfError) -> bool;
-    let dir = temp_dir("broken");
+    let dir = TempDir::new("gltf", "broken");
     let good = triangle_doc();
     let glb = good.glb();
     let with = |f: &dyn Fn(&mut Doc)| {
@@ -1392,7 +1387,7 @@ fn broken_files_give_specific_errors_naming_the_file() {
         ),
     ];
     for (name, case, check, text) in cases {
-        let path = write_broken(&dir, name, case);
+        let path = write_broken(dir.path(), name, case);
         let result = std::panic::catch_unwind(|| gltf::load(&path, &LoadOptions::DEFAULT));
         let err = match result {
             Ok(Ok(_)) => panic!("{name}: loaded"),
@@ -1608,14 +1603,14 @@ proptest! {
 #[test]
 fn mutated_external_buffer_never_panics() {
     // Every byte of the external .bin set to 0xFF in turn (NaN floats, huge indices).
-    let dir = temp_dir("external-mutants");
+    let dir = TempDir::new("gltf", "external-mutants");
     let d = rich_doc();
-    let path = d.write_external(&dir, "rich");
+    let path = d.write_external(dir.path(), "rich");
     let json = std::fs::read(&path).unwrap();
     for at in (0..d.bin.len()).step_by(3) {
         let mut bin = d.bin.clone();
         bin[at] = 0xFF;
         std::fs::write(dir.join("rich.bin"), &bin).unwrap();
-        must_not_panic(&json, Some(&dir)).unwrap();
+        must_not_panic(&json, Some(dir.path())).unwrap();
     }
 }

@@ -14,7 +14,6 @@
 //!   of its 12 face diagonals.
 
 use std::collections::HashMap;
-use std::path::PathBuf;
 
 use glam::{DMat4, DVec2, DVec3, Mat4, Vec3};
 use prefilter::filter::Filter;
@@ -31,20 +30,11 @@ use serde_json::{Value, json};
 
 mod common;
 
-use common::{Doc, FLOAT, UNSIGNED_INT};
-
-fn temp_dir(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "prefilter-gltf-render-{}-{test}",
-        std::process::id()
-    ));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use common::{Doc, FLOAT, TempDir, UNSIGNED_INT};
 
 /// Writes `doc` as `name` (a `.glb`) in the test's directory and loads it back from disk.
-fn write_and_load(test: &str, name: &str, doc: &Doc) -> Loaded {
-    let path = temp_dir(test).join(name);
+fn write_and_load(dir: &TempDir, name: &str, doc: &Doc) -> Loaded {
+    let path = dir.join(name);
     std::fs::write(&path, doc.glb()).unwrap();
     gltf::load(&path, &LoadOptions::DEFAULT).unwrap()
 }
@@ -270,8 +260,8 @@ fn pixel_triangles_doc() -> Doc {
 
 /// Loads the pixel-triangle file from disk and projects it at its own size, checking that
 /// the 1:1 mapping put every vertex exactly where it was meant to be.
-fn pixel_triangles_screen(test: &str) -> ScreenScene {
-    let loaded = write_and_load(test, "pixels.glb", &pixel_triangles_doc());
+fn pixel_triangles_screen(dir: &TempDir) -> ScreenScene {
+    let loaded = write_and_load(dir, "pixels.glb", &pixel_triangles_doc());
     assert_eq!(loaded.default_size, Some((W, H)));
     let scene = &loaded.scene;
     assert_eq!((scene.width, scene.height), (W, H));
@@ -298,7 +288,8 @@ fn edge_function(a: DVec2, b: DVec2, p: DVec2) -> f64 {
 
 #[test]
 fn orthographic_pixel_triangles_point_sample_exactly_where_they_are() {
-    let screen = pixel_triangles_screen("point");
+    let dir = TempDir::new("gltf-render", "point");
+    let screen = pixel_triangles_screen(&dir);
     let image = Method::Point.render(&screen, Filter::Box).image;
     let tris: Vec<([DVec2; 3], Vec3)> = pixel_triangles()
         .into_iter()
@@ -357,7 +348,8 @@ fn exact_box_image(tris: &[([DVec2; 3], Vec3)]) -> (LinearImage, f64) {
 
 #[test]
 fn orthographic_pixel_triangles_records_box_is_the_exact_area() {
-    let screen = pixel_triangles_screen("records");
+    let dir = TempDir::new("gltf-render", "records");
+    let screen = pixel_triangles_screen(&dir);
     let method: Method = "records".parse().unwrap();
     let image = method.render(&screen, Filter::Box).image;
     let tris: Vec<_> = pixel_triangles()
@@ -417,7 +409,8 @@ fn fan_triangulated(scene: &Scene) -> Scene {
 fn perspective_rounded_cube_glb_renders_like_the_builtin_scene() {
     let (w, h) = (96, 72);
     let builtin = (patterns::find("rounded-cube").unwrap().build)(w, h, 0.0);
-    let loaded = write_and_load("cube", "rounded-cube.glb", &scene_doc(&builtin));
+    let dir = TempDir::new("gltf-render", "cube");
+    let loaded = write_and_load(&dir, "rounded-cube.glb", &scene_doc(&builtin));
     let scene = &loaded.scene;
     assert_eq!(loaded.default_size, Some((w, h)));
     assert_eq!(scene.background, builtin.background);
@@ -486,7 +479,7 @@ fn perspective_rounded_cube_glb_renders_like_the_builtin_scene() {
     // file renders like the built-in scene itself.
     let mut flat = builtin.clone();
     flat.materials[0].lit = false;
-    let loaded = write_and_load("cube", "rounded-cube-unlit.glb", &scene_doc(&flat));
+    let loaded = write_and_load(&dir, "rounded-cube-unlit.glb", &scene_doc(&flat));
     assert!(!loaded.scene.materials[0].lit);
     for method in &methods {
         let render = |s: &Scene| method.render(&project(s, w, h), Filter::Box).image;
@@ -634,7 +627,8 @@ fn uv_soup_sphere_doc(rings: usize, segs: usize, eye: Vec3, size: u32) -> (Doc, 
 fn uv_split_sphere_soup_tags_only_its_silhouette() {
     let (rings, segs) = (16, 32);
     let (doc, triangles) = uv_soup_sphere_doc(rings, segs, Vec3::new(1.2, 1.6, 3.1), 160);
-    let loaded = write_and_load("sphere", "soup.glb", &doc);
+    let dir = TempDir::new("gltf-render", "sphere");
+    let loaded = write_and_load(&dir, "soup.glb", &doc);
     let mesh = &loaded.scene.meshes[0];
     assert_eq!(
         mesh.positions.len(),
@@ -737,9 +731,10 @@ fn on_cube_edge(mesh: &Mesh, a: u32, b: u32) -> bool {
 fn split_normal_cube_tags_all_its_edges_and_no_diagonal() {
     let eye = Vec3::new(3.0, 2.25, 4.05);
     // Double-sided, so that all 12 triangles (36 triangle edges) reach the screen.
+    let dir = TempDir::new("gltf-render", "split-normal-cube");
     let loaded = write_and_load(
-        "cube-split",
-        "cube.glb",
+        &dir,
+        "cube-split.glb",
         &scene_doc(&lit_scene(cube_mesh(true), true, eye, 96)),
     );
     let mesh = &loaded.scene.meshes[0];
@@ -776,8 +771,8 @@ fn split_normal_cube_tags_all_its_edges_and_no_diagonal() {
     // Control: the same cube with shared vertices and normals. Now only the silhouette is
     // tagged: the 6 cube edges between a front and a back face, each from both sides.
     let loaded = write_and_load(
-        "cube-smooth",
-        "cube.glb",
+        &dir,
+        "cube-smooth.glb",
         &scene_doc(&lit_scene(cube_mesh(false), true, eye, 96)),
     );
     let mesh = &loaded.scene.meshes[0];

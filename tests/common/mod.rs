@@ -1,10 +1,78 @@
-//! Shared helpers of the glTF test files (`tests/gltf.rs`, `tests/gltf_render.rs`): a glTF
-//! document builder ([`Doc`]: JSON through serde_json plus one binary buffer, written as a
-//! data-URI `.gltf`, a `.glb` or a `.gltf` with an external `.bin`) and the GLB container
-//! writer. Each test crate uses a different subset, hence the `dead_code` allowance.
+//! Shared helpers of the integration tests: [`TempDir`], the one place tests put their files
+//! (used by every test file that writes any), and, for the glTF test files (`tests/gltf.rs`,
+//! `tests/gltf_render.rs`, `tests/cli.rs`), a glTF document builder ([`Doc`]: JSON through
+//! serde_json plus one binary buffer, written as a data-URI `.gltf`, a `.glb` or a `.gltf`
+//! with an external `.bin`) and the GLB container writer. Each test crate uses a different
+//! subset, hence the `dead_code` allowance.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
+
+/// A directory for one test's files, removed with everything in it when the guard is dropped.
+///
+/// The directory is `CARGO_TARGET_TMPDIR/<prefix>-<pid>-<test>`: Cargo's scratch directory
+/// for integration tests (`target/tmp`), so the system temp dir is never touched; the process
+/// id keeps concurrent `cargo test` runs apart and `<prefix>-…-<test>` (the test file and a
+/// name unique within it) keeps the tests of one run apart — two tests running in parallel
+/// must not share a name, or the first to finish removes the other's files. A directory of
+/// that name left by an earlier process with the same id is emptied first, so every test
+/// starts from an empty directory.
+///
+/// Policy: the directory is removed on drop only when the test passed (the thread is not
+/// panicking). When the test fails, it is kept for inspection and its path is printed to
+/// stderr, which the test harness shows with the failure. Hold the guard in the test for as
+/// long as its files are used: a guard dropped at the end of a statement
+/// (`TempDir::new(..).join(..)`) removes the directory at once.
+#[must_use = "the directory is removed when the guard is dropped"]
+pub struct TempDir {
+    path: PathBuf,
+}
+
+impl TempDir {
+    /// Creates the (empty) directory `<prefix>-<pid>-<test>` under `CARGO_TARGET_TMPDIR`.
+    pub fn new(prefix: &str, test: &str) -> Self {
+        let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+            .join(format!("{prefix}-{}-{test}", std::process::id()));
+        match std::fs::remove_dir_all(&path) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => panic!("cannot empty {}: {e}", path.display()),
+        }
+        std::fs::create_dir_all(&path)
+            .unwrap_or_else(|e| panic!("cannot create {}: {e}", path.display()));
+        Self { path }
+    }
+
+    /// The directory.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// A path inside the directory.
+    pub fn join(&self, name: impl AsRef<Path>) -> PathBuf {
+        self.path.join(name)
+    }
+}
+
+impl AsRef<Path> for TempDir {
+    fn as_ref(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            eprintln!("test failed: keeping {}", self.path.display());
+            return;
+        }
+        match std::fs::remove_dir_all(&self.path) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => panic!("cannot remove {}: {e}", self.path.display()),
+        }
+    }
+}
 
 use base64::Engine;
 use serde_json::{Value, json};
