@@ -3,8 +3,6 @@
 //! paper says they should: point sampling worse than a 4 × 4 supersampler, which is worse
 //! than exact-in-x scanline prefiltering.
 
-use std::path::PathBuf;
-
 use prefilter::filter::Filter;
 use prefilter::geometry::project;
 use prefilter::lab::compare::{CompareOptions, compare};
@@ -12,11 +10,9 @@ use prefilter::lab::table::CSV_COLUMNS;
 use prefilter::raster::Method;
 use prefilter::scene::patterns;
 
-fn tmp(name: &str) -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("compare-{name}"));
-    let _ = std::fs::remove_dir_all(&p);
-    p
-}
+mod common;
+
+use common::TempDir;
 
 fn methods(specs: &[&str]) -> Vec<Method> {
     specs.iter().map(|s| s.parse().unwrap()).collect()
@@ -59,7 +55,8 @@ fn compare_writes_table_csv_json_images_and_sheet_and_orders_the_errors() {
     }
     assert!(table.contains("RMSE") && table.contains("vs point") && table.contains("B/px"));
 
-    let dir = tmp("slender");
+    let tmp = TempDir::new("compare", "slender");
+    let dir = tmp.join("out");
     let written = c.write(&dir).unwrap();
     assert_eq!(written.len(), 2 + 4 + 1);
     let csv = std::fs::read_to_string(dir.join("compare.csv")).unwrap();
@@ -103,7 +100,8 @@ fn point_is_timed_as_the_baseline_when_not_listed() {
 
 #[test]
 fn the_cli_compare_command_writes_its_folder() {
-    let dir = tmp("cli");
+    let tmp = TempDir::new("compare", "cli");
+    let dir = tmp.join("out");
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_prefilter"))
         .args([
             "compare",
@@ -134,7 +132,7 @@ fn the_cli_compare_command_writes_its_folder() {
     // A bad spec is an error, not a silent skip.
     let bad = std::process::Command::new(env!("CARGO_BIN_EXE_prefilter"))
         .args(["compare", "behind-edge", "--methods", "pointy", "-o"])
-        .arg(tmp("cli-bad"))
+        .arg(tmp.join("bad"))
         .output()
         .unwrap();
     assert!(!bad.status.success());

@@ -13,7 +13,13 @@ use prefilter::imaging::{
     read_image, write_image, write_image_with,
 };
 
-fn tmp(name: &str) -> PathBuf {
+mod common;
+
+use common::TempDir;
+
+/// A file written for a human to look at after the run, so not in a [`TempDir`]:
+/// `CARGO_TARGET_TMPDIR/imaging-<name>`, a fixed name overwritten by every run.
+fn kept(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("imaging-{name}"))
 }
 
@@ -44,7 +50,8 @@ fn exr_round_trip_is_bit_exact() {
     // Linear EXR keeps what PNG cannot: negatives, values above one, tiny values.
     let mut img = random_image(17, 9, -0.5, 4.0, 1);
     img.set(0, 0, Vec3::new(1e-30, -0.0, 65_504.0));
-    let path = tmp("roundtrip.exr");
+    let dir = TempDir::new("imaging", "exr-round-trip");
+    let path = dir.join("roundtrip.exr");
     write_image(&img, &path).unwrap();
     let back = read_image(&path).unwrap();
     assert_eq!((back.width, back.height), (17, 9));
@@ -57,6 +64,7 @@ fn exr_round_trip_is_bit_exact() {
 
 #[test]
 fn png_round_trip_is_within_one_step_after_the_curve() {
+    let dir = TempDir::new("imaging", "png-round-trip");
     for (k, curve) in [
         TransferCurve::Srgb,
         TransferCurve::Gamma(2.2),
@@ -66,7 +74,7 @@ fn png_round_trip_is_within_one_step_after_the_curve() {
     .enumerate()
     {
         let img = random_image(23, 11, 0.0, 1.0, 2);
-        let path = tmp(&format!("roundtrip-{k}.png"));
+        let path = dir.join(format!("roundtrip-{k}.png"));
         write_image_with(&img, &path, curve).unwrap();
         let back = read_image_with(&path, curve).unwrap();
         assert_eq!((back.width, back.height), (23, 11));
@@ -93,7 +101,8 @@ fn png_holds_srgb_codes() {
     img.set(1, 0, Vec3::splat(0.5));
     img.set(2, 0, Vec3::ONE);
     img.set(3, 0, Vec3::new(-1.0, 2.0, f32::NAN)); // clamped
-    let path = tmp("codes.png");
+    let dir = TempDir::new("imaging", "codes");
+    let path = dir.join("codes.png");
     write_image(&img, &path).unwrap();
     let raw = image::open(&path).unwrap().into_rgb8();
     assert_eq!(raw.get_pixel(0, 0).0, [0, 0, 0]);
@@ -111,30 +120,31 @@ fn png_holds_srgb_codes() {
 
 #[test]
 fn bad_paths_and_files_are_typed_errors_naming_the_file() {
+    let dir = TempDir::new("imaging", "bad");
     let img = LinearImage::black(2, 2);
-    let err = write_image(&img, tmp("picture.jpg")).unwrap_err();
+    let err = write_image(&img, dir.join("picture.jpg")).unwrap_err();
     assert!(matches!(err, ImageError::UnknownExtension { .. }));
     assert!(err.to_string().contains("picture.jpg"), "{err}");
 
-    let missing_dir = tmp("no-such-dir").join("x.png");
+    let missing_dir = dir.join("no-such-dir").join("x.png");
     let err = write_image(&img, &missing_dir).unwrap_err();
     assert!(matches!(err, ImageError::Io { .. }), "{err:?}");
     assert!(err.to_string().contains("no-such-dir"), "{err}");
 
-    let err = read_image(tmp("missing.exr")).unwrap_err();
+    let err = read_image(dir.join("missing.exr")).unwrap_err();
     assert!(matches!(err, ImageError::Io { .. }), "{err:?}");
     assert!(err.to_string().contains("missing.exr"), "{err}");
 
-    let garbage = tmp("garbage.png");
+    let garbage = dir.join("garbage.png");
     std::fs::write(&garbage, b"\x89PNG\r\n\x1a\nthis is not a png").unwrap();
     let err = read_image(&garbage).unwrap_err();
     assert!(matches!(err, ImageError::Decode { .. }), "{err:?}");
     assert!(err.to_string().contains("garbage.png"), "{err}");
 
     // An EXR file misnamed .png is refused, not decoded as something else.
-    let exr = tmp("real.exr");
+    let exr = dir.join("real.exr");
     write_image(&img, &exr).unwrap();
-    let misnamed = tmp("misnamed.png");
+    let misnamed = dir.join("misnamed.png");
     std::fs::copy(&exr, &misnamed).unwrap();
     assert!(matches!(
         read_image(&misnamed).unwrap_err(),
@@ -144,15 +154,15 @@ fn bad_paths_and_files_are_typed_errors_naming_the_file() {
     let mut broken = LinearImage::black(3, 3);
     broken.pixels.pop();
     for ext in ["png", "exr"] {
-        let err = write_image(&broken, tmp(&format!("broken.{ext}"))).unwrap_err();
+        let err = write_image(&broken, dir.join(format!("broken.{ext}"))).unwrap_err();
         assert!(matches!(err, ImageError::BadBuffer { .. }), "{err:?}");
     }
     assert!(matches!(
-        write_image(&LinearImage::black(0, 5), tmp("empty.png")).unwrap_err(),
+        write_image(&LinearImage::black(0, 5), dir.join("empty.png")).unwrap_err(),
         ImageError::BadBuffer { .. }
     ));
     assert!(matches!(
-        write_image_with(&img, tmp("badgamma.png"), TransferCurve::Gamma(-1.0)).unwrap_err(),
+        write_image_with(&img, dir.join("badgamma.png"), TransferCurve::Gamma(-1.0)).unwrap_err(),
         ImageError::BadCurve { .. }
     ));
 }
@@ -275,7 +285,7 @@ fn sheet_with_reference_and_crop_shows_zoom_heat_map_and_legend() {
         ..options
     };
     let big = contact_sheet(&[("reference", &reference), ("off by 0.3", &off)], &wide).unwrap();
-    write_image(&big, tmp("sheet.png")).unwrap();
+    write_image(&big, kept("sheet.png")).unwrap();
 }
 
 #[test]
@@ -345,5 +355,5 @@ fn font_sheet_for_inspection() {
         let cell = img.crop(3 + 18 * (k as u32 + 1), 3, 15, 21).unwrap();
         assert!(cell.pixels.contains(&Vec3::ONE), "no ink for {c:?}");
     }
-    write_image(&img, tmp("font.png")).unwrap();
+    write_image(&img, kept("font.png")).unwrap();
 }

@@ -23,11 +23,9 @@ use prefilter::scene::Rgb;
 use prefilter::scene::patterns;
 use prefilter::scene::source::SceneSource;
 
-fn tmp(name: &str) -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("lab-{name}"));
-    let _ = std::fs::remove_dir_all(&p);
-    p
-}
+mod common;
+
+use common::TempDir;
 
 fn methods(specs: &[&str]) -> Vec<Method> {
     specs.iter().map(|s| s.parse().unwrap()).collect()
@@ -57,7 +55,8 @@ fn a_small_sweep_writes_csv_json_and_charts() {
     let result = run(&options, &ProgressBar::hidden()).unwrap();
     assert_eq!(result.rows.len(), 2 * 4);
     assert_eq!(result.references.len(), 2);
-    let dir = tmp("sweep");
+    let tmp = TempDir::new("lab", "sweep");
+    let dir = tmp.join("out");
     let written = result.write(&dir).unwrap();
 
     // The CSV parses and every row has every figure.
@@ -258,7 +257,8 @@ fn a_rising_horizontal_edge_crawls_under_point_sampling_only() {
     assert!(s < 1e-4, "{s}");
     assert!(p >= 0.4, "{p}");
 
-    let dir = tmp("animate");
+    let tmp = TempDir::new("lab", "animate");
+    let dir = tmp.join("out");
     let written = anim.write(&dir).unwrap();
     assert!(dir.join("point.gif").exists());
     let gif = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(
@@ -332,7 +332,8 @@ fn the_gallery_shows_every_failure_scene() {
     .unwrap();
     assert_eq!(g.comparisons.len(), FAILURE_SCENES.len());
     assert_eq!(g.continuity.len(), 2);
-    let dir = tmp("gallery");
+    let tmp = TempDir::new("lab", "gallery");
+    let dir = tmp.join("out");
     g.write(&dir).unwrap();
     let report = std::fs::read_to_string(dir.join("gallery.md")).unwrap();
     for s in FAILURE_SCENES {

@@ -4,7 +4,6 @@
 //! holds a plain 20 B/px z-buffer, and records' memory above it follows the tagged pixels, not
 //! the image area; the CLI runs the quick preset and fails cleanly on bad input.
 
-use std::path::PathBuf;
 use std::process::Command;
 
 use indicatif::ProgressBar;
@@ -17,11 +16,9 @@ use prefilter::scene::patterns::bench;
 use proptest::prelude::*;
 use serde_json::Value;
 
-fn tmp(name: &str) -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("scaling-{name}"));
-    let _ = std::fs::remove_dir_all(&p);
-    p
-}
+mod common;
+
+use common::TempDir;
 
 fn triangles(scene: &Scene) -> usize {
     scene.meshes.iter().map(|m| m.polygon_count()).sum()
@@ -123,7 +120,8 @@ fn a_quick_study_writes_sane_files_and_records_memory_follows_the_tagged_pixels(
     let mut options = ScalingOptions::quick(methods);
     options.sizes = vec![(96, 96), (192, 192), (384, 384)];
     let result = run(&options, &ProgressBar::hidden()).unwrap();
-    let dir = tmp("quick");
+    let tmp = TempDir::new("scaling", "quick");
+    let dir = tmp.join("out");
     let written = result.write(&dir).unwrap();
     for name in [
         "scaling.csv",
@@ -224,7 +222,8 @@ fn a_quick_study_writes_sane_files_and_records_memory_follows_the_tagged_pixels(
 
 #[test]
 fn the_cli_runs_the_quick_preset_and_rejects_bad_counts() {
-    let dir = tmp("cli");
+    let tmp = TempDir::new("scaling", "cli");
+    let dir = tmp.join("out");
     let out = Command::new(env!("CARGO_BIN_EXE_prefilter"))
         .args([
             "--threads",
