@@ -182,6 +182,47 @@ fn tagging_changes_cost_not_the_picture() {
     }
 }
 
+/// Settling (the default) against resolving every record, its plain twin: the same image bit
+/// for bit, for every built-in scene (the benchmark ones small), filter and resolve; each
+/// settled record is exactly one fragment the twin stored and this run did not.
+#[test]
+fn settling_changes_memory_not_the_picture() {
+    let specs = [
+        "records",
+        "records/resolve=masks",
+        "records/depth=center/k=2",
+        "records/coverage=table:64:8/k=3",
+        "records/tagging=off",
+    ];
+    let (mut settled, mut kept) = (0u64, 0u64);
+    for pattern in prefilter::scene::patterns::all() {
+        let s = screen(pattern.name, 48, 48);
+        for f in Filter::ALL {
+            for spec in specs {
+                let on = run(spec, &s, f);
+                let off = run(&format!("{spec}/settle=off"), &s, f);
+                assert!(
+                    on.image.pixels == off.image.pixels,
+                    "{} {spec} {f}: images differ",
+                    pattern.name
+                );
+                assert_eq!(off.stats.settled, 0);
+                assert_eq!(
+                    off.stats.fragments,
+                    on.stats.fragments + on.stats.settled,
+                    "{} {spec} {f}",
+                    pattern.name
+                );
+                assert!(on.stats.record_bytes <= off.stats.record_bytes);
+                settled += on.stats.settled;
+                kept += on.stats.tagged_pixels - on.stats.settled;
+            }
+        }
+    }
+    println!("settled {settled} records, resolved {kept}");
+    assert!(settled > 0 && kept > 0);
+}
+
 #[test]
 fn small_objects_keep_their_energy() {
     let s = screen("small-objects", 128, 128);

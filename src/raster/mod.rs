@@ -43,6 +43,10 @@ pub struct RenderStats {
     pub tail_folds: u64,
     /// Fragments culled by a fragment covering the whole footprint (records).
     pub culls: u64,
+    /// Records settled by the count pass: one visible surface covering the whole footprint,
+    /// the z-buffer's sample, so the pixel keeps the z-buffer's colour and stores no fragment
+    /// (records).
+    pub settled: u64,
     /// Records whose bounded storage overflowed (records).
     pub overflows: u64,
     /// Records the geometric resolve handed to the mask resolve (piece budget exceeded or a

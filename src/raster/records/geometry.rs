@@ -158,11 +158,10 @@ impl FragmentGeometry {
             self.len = EMPTY;
             return;
         }
-        let corners = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];
         let n = points.len();
         for (i, h) in planes.iter().enumerate() {
             let (mut below, mut above) = (false, false);
-            for c in corners {
+            for c in corners(lo, hi) {
                 let e = h.eval(c);
                 below |= e < 0.0;
                 above |= e > 0.0;
@@ -282,6 +281,9 @@ impl GeometryScratch {
 /// shows through a full surface), and fewer pieces are made. With approximate
 /// `F` (tables, masks) the complement would move their error onto the back surface, so it is
 /// not taken.
+///
+/// The commonest such record, a partial fragment over a full one, takes the same weights
+/// without the general path's lists ([`partial_over_full`], equal bit for bit by proptest).
 pub fn visible_weights<'s>(
     fragments: &[Fragment],
     geometry: &[FragmentGeometry],
@@ -302,6 +304,22 @@ pub fn visible_weights<'s>(
             f64::from(f.coverage)
         });
         return Ok(&s.weights);
+    }
+    if exact_f
+        && let ([f0, f1], [g0, g1]) = (fragments, geometry)
+        && !g0.is_mask_only()
+        && g1.planes().is_empty()
+        && !g1.is_empty()
+        && !g1.is_mask_only()
+    {
+        let footprint = footprint_of(filter, center);
+        if let Some(w) =
+            partial_over_full([f0.coverage, f1.coverage], [g0, g1], filter, footprint, s)
+        {
+            s.weights.clear();
+            s.weights.extend_from_slice(&w);
+            return Ok(&s.weights);
+        }
     }
     weights_by_clipping(fragments, geometry, filter, center, budget, exact_f, s)
 }
@@ -335,9 +353,7 @@ fn weights_by_clipping<'s>(
     if geometry.iter().any(FragmentGeometry::is_mask_only) {
         return Err(Fallback::MaskOnly);
     }
-    let r = filter.radius();
-    let (lo, hi) = (center - r, center + r);
-    let footprint = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];
+    let footprint = footprint_of(filter, center);
 
     // Regions R_j = Φ ∩ planes, and their bounds.
     s.region.clear();
@@ -345,16 +361,7 @@ fn weights_by_clipping<'s>(
     s.bounds.clear();
     for g in geometry {
         s.region_start.push(s.region.len());
-        s.rest.clear();
-        if g.is_empty() {
-            s.bounds.push(bounds(&s.rest));
-            continue;
-        }
-        s.rest.extend_from_slice(&footprint);
-        for &h in g.planes() {
-            clip::clip_into(&s.rest, h, &mut s.tmp);
-            std::mem::swap(&mut s.rest, &mut s.tmp);
-        }
+        region_into(g, footprint, &mut s.rest, &mut s.tmp);
         s.region.extend_from_slice(&s.rest);
         s.bounds.push(bounds(&s.rest));
     }
@@ -365,39 +372,12 @@ fn weights_by_clipping<'s>(
     s.relation.resize(n * n, Relation::None);
     for i in 0..n {
         for j in i + 1..n {
-            let (a, b) = (s.bounds[i], s.bounds[j]);
-            let lo = a.0.max(b.0);
-            let hi = a.1.min(b.1);
-            if lo.x >= hi.x || lo.y >= hi.y {
-                continue;
-            }
-            let (zi, zj) = (geometry[i].depth, geometry[j].depth);
-            let d = Plane {
-                a: zi.a - zj.a,
-                b: zi.b - zj.b,
-                c: zi.c - zj.c,
-            };
-            let corners = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];
-            let (mut dmin, mut dmax) = (f64::INFINITY, f64::NEG_INFINITY);
-            for p in corners {
-                let v = d.at(p.x, p.y);
-                dmin = dmin.min(v);
-                dmax = dmax.max(v);
-            }
-            let (ij, ji) = if dmax <= DEPTH_EPSILON && dmin >= -DEPTH_EPSILON {
-                // Equal depth: the first in the record's order is in front.
-                (Relation::Front, Relation::None)
-            } else if dmax <= 0.0 {
-                (Relation::Front, Relation::None)
-            } else if dmin >= 0.0 {
-                (Relation::None, Relation::Front)
-            } else {
-                let h = HalfPlane {
-                    normal: DVec2::new(d.a, d.b),
-                    offset: -d.c,
-                };
-                (Relation::Split(h), Relation::Split(h.flipped()))
-            };
+            let (ij, ji) = relation(
+                s.bounds[i],
+                s.bounds[j],
+                geometry[i].depth,
+                geometry[j].depth,
+            );
             s.relation[i * n + j] = ij;
             s.relation[j * n + i] = ji;
         }
@@ -431,13 +411,7 @@ fn weights_by_clipping<'s>(
                         || s.region_start[i + 1] - s.region_start[i] < 3)
             })
         {
-            let rest = 1.0 - s.weights.iter().sum::<f64>();
-            // The stored F round: the rest can dip below zero where a kernel cannot.
-            s.weights.push(if filter.is_nonnegative() {
-                rest.max(0.0)
-            } else {
-                rest
-            });
+            s.weights.push(rest_of_footprint(&s.weights, filter));
             continue;
         }
         let mut first = s.take();
@@ -484,6 +458,115 @@ fn weights_by_clipping<'s>(
         s.pieces = pieces;
     }
     Ok(&s.weights)
+}
+
+/// The corners of the box `[lo, hi]`, counter-clockwise from `lo` (as clipping takes them).
+#[inline]
+fn corners(lo: DVec2, hi: DVec2) -> [DVec2; 4] {
+    [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)]
+}
+
+/// The footprint `Φ` of `filter` at `center`, as a polygon.
+#[inline]
+fn footprint_of(filter: Filter, center: DVec2) -> [DVec2; 4] {
+    let r = filter.radius();
+    corners(center - r, center + r)
+}
+
+/// The region `Φ ∩ planes` of a fragment into `rest` (none for an empty one), clipping
+/// through `tmp`.
+#[inline]
+fn region_into(
+    g: &FragmentGeometry,
+    footprint: [DVec2; 4],
+    rest: &mut Vec<DVec2>,
+    tmp: &mut Vec<DVec2>,
+) {
+    rest.clear();
+    if g.is_empty() {
+        return;
+    }
+    rest.extend_from_slice(&footprint);
+    for &h in g.planes() {
+        clip::clip_into(rest, h, tmp);
+        std::mem::swap(rest, tmp);
+    }
+}
+
+/// Where fragment `i` (depth `zi`, region bounds `bi`) hides `j` and `j` hides `i`, for `i`
+/// before `j` in the record's order: over the overlap of the bounds, `Front` when one depth
+/// plane is nearer everywhere (equal depths: `i`), else `Split` along the line where they
+/// cross; `None` both ways when the bounds do not overlap.
+#[inline]
+fn relation(bi: (DVec2, DVec2), bj: (DVec2, DVec2), zi: Plane, zj: Plane) -> (Relation, Relation) {
+    let lo = bi.0.max(bj.0);
+    let hi = bi.1.min(bj.1);
+    if lo.x >= hi.x || lo.y >= hi.y {
+        return (Relation::None, Relation::None);
+    }
+    let d = Plane {
+        a: zi.a - zj.a,
+        b: zi.b - zj.b,
+        c: zi.c - zj.c,
+    };
+    let (mut dmin, mut dmax) = (f64::INFINITY, f64::NEG_INFINITY);
+    for p in corners(lo, hi) {
+        let v = d.at(p.x, p.y);
+        dmin = dmin.min(v);
+        dmax = dmax.max(v);
+    }
+    if dmax <= DEPTH_EPSILON && dmin >= -DEPTH_EPSILON {
+        // Equal depth: the first in the record's order is in front.
+        (Relation::Front, Relation::None)
+    } else if dmax <= 0.0 {
+        (Relation::Front, Relation::None)
+    } else if dmin >= 0.0 {
+        (Relation::None, Relation::Front)
+    } else {
+        let h = HalfPlane {
+            normal: DVec2::new(d.a, d.b),
+            offset: -d.c,
+        };
+        (Relation::Split(h), Relation::Split(h.flipped()))
+    }
+}
+
+/// The complement: what the nearer fragments' `weights` leave of the footprint's `∫h = 1`.
+/// The stored F round, so the rest can dip below zero; it is clamped where the kernel
+/// cannot be negative.
+#[inline]
+fn rest_of_footprint(weights: &[f64], filter: Filter) -> f64 {
+    let rest = 1.0 - weights.iter().sum::<f64>();
+    if filter.is_nonnegative() {
+        rest.max(0.0)
+    } else {
+        rest
+    }
+}
+
+/// [`weights_by_clipping`] with the complement for the commonest record after a lone one: a
+/// partial fragment `g0` (coverage `f0`) over a full one `g1` (`f1`). The same region, bounds
+/// and relation, by the same operations, without the general path's lists; `None` where that
+/// path would cut pieces (the two depth planes cross, or the full fragment is nearer).
+fn partial_over_full(
+    [f0, f1]: [f32; 2],
+    [g0, g1]: [&FragmentGeometry; 2],
+    filter: Filter,
+    footprint: [DVec2; 4],
+    s: &mut GeometryScratch,
+) -> Option<[f64; 2]> {
+    region_into(g0, footprint, &mut s.rest, &mut s.tmp);
+    let r0 = &s.rest;
+    // The full fragment's region is the footprint, whose bounds are its corners'.
+    let (ij, ji) = relation(bounds(r0), (footprint[0], footprint[2]), g0.depth, g1.depth);
+    let w0 = if r0.len() < 3 { 0.0 } else { f64::from(f0) };
+    match (ij, ji) {
+        // Nothing of one overlaps the other (or the partial region is empty): both keep F.
+        _ if r0.len() < 3 => Some([w0, f64::from(f1)]),
+        (Relation::None, Relation::None) => Some([w0, f64::from(f1)]),
+        (Relation::Front, Relation::None) => Some([w0, rest_of_footprint(&[w0], filter)]),
+        _ => None,
+    }
 }
 
 /// Subtracts the convex region `⋂ planes` from `piece` (a subset of the region bounded by
@@ -592,4 +675,58 @@ pub fn resolve(
         }
     }
     Ok(color + background * (total - taken) as f32)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        /// The fast path of a partial fragment over a full one gives the general path's
+        /// weights, complement included, bit for bit — or declines.
+        #[test]
+        fn partial_over_full_equals_the_general_path(
+            p in proptest::collection::vec((-1.6f64..1.6, -1.6f64..1.6), 3),
+            z0 in (-0.2f64..0.2, -0.2f64..0.2, 0.0f64..1.0),
+            z1 in (-0.2f64..0.2, -0.2f64..0.2, 0.0f64..1.0),
+            fi in 0usize..Filter::ALL.len(),
+        ) {
+            let filter = Filter::ALL[fi];
+            let center = DVec2::new(10.5, 7.5);
+            let mut points: Vec<DVec2> =
+                p.iter().map(|&(x, y)| center + DVec2::new(x, y) * filter.radius()).collect();
+            let area = clip::signed_area(&points);
+            prop_assume!(area.abs() > 1e-6);
+            if area < 0.0 {
+                points.reverse();
+            }
+            let plane = |(a, b, c): (f64, f64, f64)| Plane { a, b, c: c - a * center.x - b * center.y };
+            let (d0, d1) = (plane(z0), plane(z1));
+            let r = filter.radius();
+            let g0 = FragmentGeometry::new(&points, &edge_planes(&points), d0, center, r);
+            let mut g1 = FragmentGeometry::default();
+            g1.set_full(d1);
+            let f0 = exact::coverage(&points, filter, center) as f32;
+            let frags = [
+                Fragment { coverage: f0, ..Fragment::default() },
+                Fragment { coverage: 1.0, full: true, ..Fragment::default() },
+            ];
+            let geometry = [g0, g1];
+            let (mut a, mut b) = (GeometryScratch::default(), GeometryScratch::default());
+            let general = weights_by_clipping(&frags, &geometry, filter, center, 256, true, &mut b)
+                .map(<[f64]>::to_vec);
+            let fast = partial_over_full([f0, 1.0], [&g0, &g1], filter, footprint_of(filter, center), &mut a);
+            if let Some(fast) = fast {
+                let general = general.clone().unwrap();
+                prop_assert_eq!(fast.map(f64::to_bits).to_vec(), general.iter().map(|w| w.to_bits()).collect::<Vec<_>>());
+            }
+            let entry = visible_weights(&frags, &geometry, filter, center, 256, true, &mut a)
+                .map(<[f64]>::to_vec);
+            prop_assert_eq!(entry.map(|w| w.iter().map(|w| w.to_bits()).collect::<Vec<_>>()),
+                general.map(|w| w.iter().map(|w| w.to_bits()).collect::<Vec<_>>()));
+        }
+    }
 }

@@ -133,6 +133,11 @@ pub struct RecordsOptions {
     pub tagging: bool,
     /// Small/thin polygon thresholds and interpenetration tagging.
     pub tags: TagOptions,
+    /// Settle records whose one visible surface covers the whole footprint and is the
+    /// z-buffer's sample there: they keep the z-buffer's colour, which is what their resolve
+    /// gives, and store nothing. Default true; `false` resolves every record (the plain
+    /// twin, equal bit for bit, `tests/records.rs`).
+    pub settle: bool,
     /// How records are resolved. Default [`ResolveMode::Geometry`]: measured on the built-in
     /// scenes (`cost_of_geometry_against_masks` in `tests/exact_resolve.rs`) its resolve phase
     /// is faster than the mask resolve's on most (crow-parabolas 256², box: 10 ms against
@@ -154,6 +159,7 @@ impl RecordsOptions {
         coverage: CoverageMode::Exact,
         tagging: true,
         tags: TagOptions::DEFAULT,
+        settle: true,
         resolve: ResolveMode::Geometry,
         budget: geometry::DEFAULT_PIECE_BUDGET,
     };
@@ -268,12 +274,13 @@ impl SampleWeights for MaskCoverage {
 impl Renderer for RecordsOptions {
     fn label(&self) -> String {
         format!(
-            "records k={} mask={} depth={} coverage={} tagging={} resolve={}",
+            "records k={} mask={} depth={} coverage={} tagging={} settle={} resolve={}",
             self.k,
             self.mask_bits,
             self.depth,
             self.coverage,
             if self.tagging { "on" } else { "off" },
+            if self.settle { "on" } else { "off" },
             self.resolve
         )
     }
@@ -389,17 +396,17 @@ impl RecordsOptions {
                 .par_iter()
                 .map(|&k| PolygonSetup::new(&scene.polygons[k as usize], self.depth, r, geometric))
                 .collect();
-            let shared = Shared::new(scene, &rank, &setups, &setup_of, &masks, &full_mask, r);
+            let shared = Shared::new(scene, &depth, &rank, &setups, &setup_of, &masks, &full_mask);
             bands.par_iter_mut().for_each(|band| band.cull(&shared));
             (bands, setups, setup_of)
         });
-        let shared = Shared::new(scene, &rank, &setups, &setup_of, &masks, &full_mask, r);
+        let shared = Shared::new(scene, &depth, &rank, &setups, &setup_of, &masks, &full_mask);
 
         // Count: visible candidates per record, then exactly that many slots (at most K).
         stats.time("count", || {
             bands
                 .par_iter_mut()
-                .for_each(|band| band.count(&shared, self.k));
+                .for_each(|band| band.count(&shared, self.k, self.settle));
         });
 
         // Draw: fragments at the tagged pixels.
@@ -425,6 +432,7 @@ impl RecordsOptions {
         for band in &bands {
             stats.fragments += band.fragments;
             stats.culls += band.culls;
+            stats.settled += band.settled;
             stats.resolve_fallbacks += band.fallbacks;
             stats.tail_folds += band.store.tail_folds;
             stats.overflows += band.store.overflows();
@@ -453,6 +461,9 @@ const NO_SETUP: u32 = u32::MAX;
 /// tagged pixels.
 struct Shared<'a> {
     scene: &'a ScreenScene,
+    /// The z-buffer: per pixel, the sample's depth bits above its polygon's index
+    /// ([`draw_samples`]).
+    samples: &'a [u64],
     rank: &'a PixelRank,
     setups: &'a [PolygonSetup],
     setup_of: &'a [u32],
@@ -462,23 +473,25 @@ struct Shared<'a> {
 }
 
 impl<'a> Shared<'a> {
+    /// The footprint radius is the masks' (the filter's).
     fn new(
         scene: &'a ScreenScene,
+        samples: &'a [u64],
         rank: &'a PixelRank,
         setups: &'a [PolygonSetup],
         setup_of: &'a [u32],
         masks: &'a MaskCoverage,
         full_mask: &'a [u64],
-        r: f64,
     ) -> Self {
         Self {
             scene,
+            samples,
             rank,
             setups,
             setup_of,
             masks,
             full_mask,
-            r,
+            r: masks.radius(),
         }
     }
 
@@ -563,6 +576,7 @@ struct Band {
     footprint_rows: RowCache,
     fragments: u64,
     culls: u64,
+    settled: u64,
     fallbacks: u64,
 }
 
@@ -590,6 +604,7 @@ impl Band {
             footprint_rows: RowCache::default(),
             fragments: 0,
             culls: 0,
+            settled: 0,
             fallbacks: 0,
         }
     }
@@ -623,10 +638,16 @@ impl Band {
     }
 
     /// Count pass: visible candidates per record, then the slots; the culled candidates, and
-    /// per polygon the [`Window`] of its visible ones.
-    fn count(&mut self, shared: &Shared<'_>, k: usize) {
+    /// per polygon the [`Window`] of its visible ones. With `settle`, a record whose one
+    /// visible candidate covers its whole footprint and is the z-buffer's sample there is
+    /// settled ([`RecordStore::settle`]): the z-buffer's colour is already its resolved
+    /// colour.
+    fn count(&mut self, shared: &Shared<'_>, k: usize, settle: bool) {
+        // The top bit: a visible candidate is the z-buffer's whole-footprint sample.
+        const SAMPLED: u32 = 1 << 31;
         let mut counts = vec![0u32; self.store.records()];
         self.visible.clear();
+        let w = shared.scene.width as usize;
         for (slot, &p) in self.footprint.iter().enumerate() {
             let poly = &shared.scene.polygons[p as usize];
             let setup = shared.setup(p);
@@ -634,6 +655,7 @@ impl Band {
             let mut window = Window::EMPTY;
             self.footprint_rows.rows(slot, self.rows.clone(), |row| {
                 let row_depth = poly.depth.along_row(row.y as f64 + 0.5);
+                let samples = &shared.samples[row.y as usize * w..][..w];
                 shared.for_each_tagged(row.y, row.span.clone(), |i, rec| {
                     if store.is_hidden(
                         rec - first,
@@ -641,12 +663,25 @@ impl Band {
                     ) {
                         *culls += 1;
                     } else {
-                        counts[(rec - first) as usize] += 1;
+                        let c = &mut counts[(rec - first) as usize];
+                        *c += 1;
+                        if row.interior.contains(&i) && samples[i as usize] as u32 == p {
+                            *c |= SAMPLED;
+                        }
                         window.include(i, row.y);
                     }
                 });
             });
             self.visible.push(window);
+        }
+        for (rec, c) in counts.iter_mut().enumerate() {
+            if settle && *c == SAMPLED | 1 {
+                self.store.settle(rec as RecordId);
+                self.settled += 1;
+                *c = 0;
+            } else {
+                *c &= !SAMPLED;
+            }
         }
         self.store.allocate(&counts, k);
     }
@@ -724,6 +759,9 @@ impl Band {
         let per_sample = options.depth == DepthMode::Plane;
         for (rec, k) in shared.rank.pixels_in(self.pixels.clone()).enumerate() {
             let rec = rec as RecordId;
+            if self.store.is_settled(rec) {
+                continue; // the z-buffer's colour stands
+            }
             let frags = self.store.fragments(rec);
             let tail = self.store.tail(rec);
             let c = pixel_centre((k % w) as u32, (k / w) as u32);

@@ -252,6 +252,21 @@ impl RecordStore {
         near > self.cull_depth[r as usize]
     }
 
+    /// Count pass: record `r` is settled — its one visible candidate covers the whole
+    /// footprint and is the z-buffer's sample there, so the pixel keeps the z-buffer's colour
+    /// (what its resolve would give: that colour × 1). It hides every fragment from now on
+    /// (the draw pass stores none) and takes no slot (its count is zero).
+    pub fn settle(&mut self, r: RecordId) {
+        // Cull depths are otherwise finite or `+∞` (finite scenes), so `-∞` marks it.
+        self.cull_depth[r as usize] = f32::NEG_INFINITY;
+    }
+
+    /// Whether record `r` was settled ([`Self::settle`]).
+    #[inline]
+    pub fn is_settled(&self, r: RecordId) -> bool {
+        self.cull_depth[r as usize] == f32::NEG_INFINITY
+    }
+
     /// Allocates slots from the counts of visible candidates per record (count pass),
     /// capped at `k`; records whose count exceeds `k` get a tail.
     pub fn allocate(&mut self, counts: &[u32], k: usize) {
