@@ -901,10 +901,12 @@ impl TaggedBlocks {
             .enumerate()
             .for_each(|(by, row)| {
                 let y0 = by * BLOCK as usize;
-                let y1 = (y0 + BLOCK as usize).min(height as usize);
-                for k in rank.pixels_in(y0 * w..y1 * w) {
-                    let bx = (k % w) / BLOCK as usize;
-                    row[bx / 64] |= 1 << (bx % 64);
+                for y in y0..(y0 + BLOCK as usize).min(height as usize) {
+                    let base = y * w;
+                    rank.for_each_in(base..base + w, |k, _| {
+                        let bx = (k - base) / BLOCK as usize;
+                        row[bx / 64] |= 1 << (bx % 64);
+                    });
                 }
             });
         Self { stride, bits }
