@@ -117,11 +117,10 @@ pub fn clip_into(poly: &[DVec2], h: HalfPlane, out: &mut Vec<DVec2>) {
     if n == 0 {
         return;
     }
-    // Each vertex's side once: `dq` of one edge is `dp` of the next.
-    let mut dp = h.eval(poly[0]);
     for i in 0..n {
         let p = poly[i];
-        let q = if i + 1 == n { poly[0] } else { poly[i + 1] };
+        let q = poly[(i + 1) % n];
+        let dp = h.eval(p);
         let dq = h.eval(q);
         if dp <= 0.0 {
             out.push(p);
@@ -130,7 +129,6 @@ pub fn clip_into(poly: &[DVec2], h: HalfPlane, out: &mut Vec<DVec2>) {
             let t = dp / (dp - dq);
             out.push(p + (q - p) * t);
         }
-        dp = dq;
     }
     if out.len() < 3 {
         out.clear();
