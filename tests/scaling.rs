@@ -111,7 +111,11 @@ fn rows<'a>(
 
 #[test]
 fn a_quick_study_writes_sane_files_and_records_memory_follows_the_tagged_pixels() {
-    let methods: Vec<Method> = ["point", "records", "records/tagging=off"]
+    // Without settling every record holds its fragments, so the store's bytes are a function
+    // of the tagged pixels alone (settling, the default, gives a record whose one surface
+    // covers the footprint no slot: see `settling_changes_memory_not_the_picture` in
+    // tests/records.rs).
+    let methods: Vec<Method> = ["point", "records/settle=off", "records/tagging=off/settle=off"]
         .iter()
         .map(|s| s.parse().unwrap())
         .collect();
@@ -141,7 +145,7 @@ fn a_quick_study_writes_sane_files_and_records_memory_follows_the_tagged_pixels(
     assert_eq!(csv.lines().count(), 1 + 3 * 6, "{csv}");
     let svg = std::fs::read_to_string(dir.join("charts/time-vs-triangles.svg")).unwrap();
     assert!(
-        svg.contains("records/k=8 (t ∝ n^"),
+        svg.contains("records/k=8/settle=off (t ∝ n^"),
         "legend without exponent"
     );
 
