@@ -42,7 +42,9 @@ impl HalfPlane {
     }
 }
 
-/// Shoelace signed area (positive for screen-clockwise polygons, y down).
+/// Shoelace signed area (positive for screen-clockwise polygons, y down). Inlined, so that
+/// it unrolls for a fixed number of points.
+#[inline]
 pub fn signed_area(points: &[DVec2]) -> f64 {
     let n = points.len();
     if n < 3 {
@@ -90,7 +92,9 @@ pub fn is_convex(points: &[DVec2]) -> bool {
 /// True when an edge of one convex polygon has the whole other polygon on its outer side, to
 /// within `tolerance` pixels (the separating-axis test for convex polygons): their overlap is
 /// then at most a sliver of that width. Touching polygons (a shared edge) are separated.
-/// Allocation-free, so it screens pairs before [`intersect`].
+/// Allocation-free, so it screens pairs before [`intersect`]; inlined, so that it unrolls for
+/// fixed numbers of points.
+#[inline]
 pub fn separated(a: &[DVec2], b: &[DVec2], tolerance: f64) -> bool {
     let one_way = |p: &[DVec2], q: &[DVec2]| {
         (0..p.len()).any(|i| {

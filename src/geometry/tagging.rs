@@ -279,24 +279,28 @@ struct Shape {
 }
 
 impl Shape {
-    /// `points` is scratch.
+    /// `points` is scratch (for polygons other than triangles).
     fn of(poly: &ScreenPolygon, options: &TagOptions, points: &mut Vec<DVec2>) -> Shape {
-        // One pass over the vertices: the points, their bounds (as `poly.bounds()`) and the
-        // depth range, each folded in vertex order.
-        points.clear();
+        // One pass over the vertices: their bounds (as `poly.bounds()`) and the depth range,
+        // each folded in vertex order.
         let mut lo = DVec2::splat(f64::INFINITY);
         let mut hi = DVec2::splat(f64::NEG_INFINITY);
         let (mut z0, mut z1) = (f64::INFINITY, f64::NEG_INFINITY);
         for v in &poly.vertices {
-            points.push(v.pos);
             lo = lo.min(v.pos);
             hi = hi.max(v.pos);
             z0 = z0.min(v.z);
             z1 = z1.max(v.z);
         }
-        // `poly.area()` is this signed area, of a fresh copy of the points.
-        let small = super::clip::signed_area(points) < options.small_area
-            || min_width_fast(points) < options.thin_width;
+        // A triangle's points in an array: the tests below then unroll for three points.
+        let small = match triangle(poly) {
+            Some(t) => is_small(&t, options),
+            None => {
+                points.clear();
+                points.extend(poly.points());
+                is_small(points, options)
+            }
+        };
         Shape {
             id: poly.id,
             small,
@@ -304,6 +308,22 @@ impl Shape {
             bounds: [lo.x, lo.y, hi.x, hi.y, z0, z1],
         }
     }
+}
+
+/// The points of a triangle, or none for another polygon.
+fn triangle(poly: &ScreenPolygon) -> Option<[DVec2; 3]> {
+    match poly.vertices.as_slice() {
+        [a, b, c] => Some([a.pos, b.pos, c.pos]),
+        _ => None,
+    }
+}
+
+/// Small or thin, as [`Tags::build_naive`] decides (`poly.area()` is this signed area, of a
+/// fresh copy of the points).
+#[inline(always)]
+fn is_small(points: &[DVec2], options: &TagOptions) -> bool {
+    super::clip::signed_area(points) < options.small_area
+        || min_width_fast(points) < options.thin_width
 }
 
 /// [`min_width`] with one division per edge instead of one per vertex and edge: dividing by
@@ -316,16 +336,22 @@ impl Shape {
 /// same operations, unrolled).
 fn min_width_fast(points: &[DVec2]) -> f64 {
     if let &[p0, p1, p2] = points {
+        // A zero-length edge is skipped as infinity, which `f64::min` from infinity leaves
+        // as skipping it; `f64::max(0.0, ·)` is the general loop's fold from zero (NaN gives
+        // zero).
         let width = |a: DVec2, b: DVec2, off: DVec2| {
             let d = b - a;
             let len = d.length();
-            // `f64::max(0.0, ·)` as the general loop's fold from zero (NaN gives zero).
-            (len != 0.0).then(|| f64::max(0.0, d.perp_dot(off - a).abs()) / len)
+            if len != 0.0 {
+                f64::max(0.0, d.perp_dot(off - a).abs()) / len
+            } else {
+                f64::INFINITY
+            }
         };
-        return [width(p0, p1, p2), width(p1, p2, p0), width(p2, p0, p1)]
-            .into_iter()
-            .flatten()
-            .fold(f64::INFINITY, f64::min);
+        return f64::INFINITY
+            .min(width(p0, p1, p2))
+            .min(width(p1, p2, p0))
+            .min(width(p2, p0, p1));
     }
     let n = points.len();
     let mut best = f64::INFINITY;
@@ -372,18 +398,19 @@ fn tag_edges(
     };
     for p in first..first + count {
         let shape = &shapes[p];
-        let base = offsets[p];
-        let n = (offsets[p + 1] - base) as usize;
         let neighbours = adjacency.neighbours(shape.id);
-        for e in 0..n {
-            let tagged = shape.small || {
-                let q = neighbours[e];
-                q == super::adjacency::NO_NEIGHBOUR || shapes[q as usize].back != shape.back
-            };
-            if tagged {
-                let v = &scene.polygons[p].vertices;
-                out.slots.push(base + e as u32);
-                out.segments.push((v[e].pos, v[(e + 1) % n].pos));
+        let mut tag = |e: usize| {
+            let v = &scene.polygons[p].vertices;
+            out.slots.push(offsets[p] + e as u32);
+            out.segments.push((v[e].pos, v[(e + 1) % v.len()].pos));
+        };
+        if shape.small {
+            (0..neighbours.len()).for_each(&mut tag);
+            continue;
+        }
+        for (e, &q) in neighbours.iter().enumerate() {
+            if q == super::adjacency::NO_NEIGHBOUR || shapes[q as usize].back != shape.back {
+                tag(e);
             }
         }
     }
@@ -557,7 +584,11 @@ fn mark_intersections_naive(scene: &ScreenScene, pixels: &mut BitVec, radius: f6
                     continue;
                 }
                 let (pi, pj) = (&scene.polygons[i], &scene.polygons[j]);
-                if let Some((a, b)) = crossing(pi, pj, &mut a_pts, &mut b_pts) {
+                a_pts.clear();
+                a_pts.extend(pi.points());
+                b_pts.clear();
+                b_pts.extend(pj.points());
+                if let Some((a, b)) = crossing(pi, pj, &a_pts, &b_pts) {
                     mark_segment(pixels, scene.width, scene.height, a, b, radius);
                     lines += 1;
                 }
@@ -569,22 +600,30 @@ fn mark_intersections_naive(scene: &ScreenScene, pixels: &mut BitVec, radius: f6
 
 /// The segment of the line where the depth planes of `pi` and `pj` cross inside their common
 /// region, when they overlap with positive area and their depth difference changes sign over
-/// it. `a_pts` and `b_pts` are scratch.
+/// it. `a_pts` and `b_pts` are their points. Inlined, so that a triangle pair's screening
+/// unrolls for arrays of three.
+#[inline]
 fn crossing(
     pi: &ScreenPolygon,
     pj: &ScreenPolygon,
-    a_pts: &mut Vec<DVec2>,
-    b_pts: &mut Vec<DVec2>,
+    a_pts: &[DVec2],
+    b_pts: &[DVec2],
 ) -> Option<(DVec2, DVec2)> {
-    a_pts.clear();
-    a_pts.extend(pi.points());
-    b_pts.clear();
-    b_pts.extend(pj.points());
     // Screen pairs that cannot overlap (e.g. neighbours across a shared edge) without
     // clipping.
     if super::clip::separated(a_pts, b_pts, 1e-9) {
         return None;
     }
+    unseparated_crossing(pi, pj, a_pts, b_pts)
+}
+
+/// [`crossing`] of a pair not separated.
+fn unseparated_crossing(
+    pi: &ScreenPolygon,
+    pj: &ScreenPolygon,
+    a_pts: &[DVec2],
+    b_pts: &[DVec2],
+) -> Option<(DVec2, DVec2)> {
     let common = super::clip::intersect(a_pts, b_pts);
     if super::clip::signed_area(&common) <= 1e-12 {
         return None;
@@ -618,15 +657,17 @@ fn crossing(
 /// The crossing segments ([`crossing`]) of every pair of polygons whose boxes overlap with
 /// positive area and whose depth ranges meet, in no particular order but deterministically.
 ///
-/// Polygons are binned by screen tile (counting sort into one array); each tile, in
-/// parallel, sorts its polygons by their boxes' left side and sweeps, so only pairs whose
-/// boxes overlap in `x` are looked at. A pair is taken in the tile holding the least corner
-/// of the two boxes' intersection only, as in [`mark_intersections_naive`].
+/// Polygons are sorted once by their boxes' left side ([`by_left_side`]) and binned by
+/// screen tile in that order (counting sort into one array), so each tile's bin comes out
+/// sorted as a per-tile sort would leave it; each tile, in parallel, sweeps its bin, so only
+/// pairs whose boxes overlap in `x` are looked at. A pair is taken in the tile holding the
+/// least corner of the two boxes' intersection only, as in [`mark_intersections_naive`].
 fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, DVec2)> {
     let tiles_x = (scene.width as f64 / TILE).ceil().max(1.0) as usize;
     let tiles_y = (scene.height as f64 / TILE).ceil().max(1.0) as usize;
-    // As `((v / TILE).floor().max(0.0) as usize).min(n - 1)`.
-    let tile_of = |v: f64, n: usize| (floor_i64(v / TILE).max(0) as usize).min(n - 1);
+    // As `((v / TILE).floor().max(0.0) as usize).min(n - 1)`: the saturating cast truncates
+    // (the floor for `v ≥ 0`) and takes negative numbers and NaN to zero.
+    let tile_of = |v: f64, n: usize| ((v / TILE) as usize).min(n - 1);
     let (w, h) = (scene.width as f64, scene.height as f64);
     // Each shape's tiles `x0..=x1` × `y0..=y1` as `[x0, x1, y0, y1]`, taken once for the two
     // passes of the counting sort; none (an empty range) when its box is off screen.
@@ -659,37 +700,44 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, D
     }
     let mut fill = start.clone();
     let mut binned = vec![0u32; start[tiles] as usize];
-    for (k, r) in ranges.iter().enumerate() {
-        each_tile(r, tiles_x, |t| {
-            binned[fill[t] as usize] = k as u32;
+    for k in by_left_side(shapes) {
+        each_tile(&ranges[k as usize], tiles_x, |t| {
+            binned[fill[t] as usize] = k;
             fill[t] += 1;
         });
     }
     let found: Vec<Vec<(DVec2, DVec2)>> = (0..tiles)
         .into_par_iter()
         .map_init(
-            || (Vec::new(), Vec::new(), Vec::new(), Vec::new()),
-            |(keys, order, a_pts, b_pts), t| {
+            || (Vec::new(), Vec::new(), Vec::new()),
+            |(entries, a_pts, b_pts), t| {
                 let (tx, ty) = (t % tiles_x, t / tiles_x);
                 let bin = &binned[start[t] as usize..start[t + 1] as usize];
                 let mut out = Vec::new();
-                // By left side (in `f64::total_cmp`'s order), then index: sorted as small
-                // integer pairs, then gathered.
-                keys.clear();
-                keys.extend(
-                    bin.iter()
-                        .map(|&k| (ordered_bits_f64(shapes[k as usize].bounds[0]), k)),
-                );
-                keys.sort_unstable();
-                order.clear();
-                order.extend(keys.iter().map(|&(_, k)| (shapes[k as usize].bounds, k)));
-                for (n, (bi, i)) in order.iter().enumerate() {
-                    for (bj, j) in &order[n + 1..] {
+                entries.clear();
+                // Whether the box starts in this tile's column (bit 0) and row (bit 1). A
+                // pair is owned by the tile of `tile_of` of the larger of the left (top)
+                // sides, which for sides not NaN is the larger of their tiles, as `tile_of`
+                // is monotone: this tile's column only if one of the boxes starts in it (all
+                // binned here start in it or before). A NaN side counts as starting here.
+                entries.extend(bin.iter().map(|&k| {
+                    let (r, b) = (&ranges[k as usize], &shapes[k as usize].bounds);
+                    let column = r[0] as usize == tx || b[0].is_nan();
+                    let row = r[2] as usize == ty || b[1].is_nan();
+                    (*b, k, u8::from(column) | u8::from(row) << 1)
+                }));
+                for (n, (bi, i, si)) in entries.iter().enumerate() {
+                    for (bj, j, sj) in &entries[n + 1..] {
                         if bj[0] >= bi[2] {
                             break;
                         }
                         // The naive twin's tests (all must hold; the cheapest to fail
-                        // first: overlap in y, then in depth), in its order of the pair.
+                        // first), after a cheaper one they imply: the pair is owned by
+                        // the tile below only if one box starts in its column and one in
+                        // its row (see `starts`).
+                        if si | sj != 0b11 {
+                            continue;
+                        }
                         if bj[1] >= bi[3] || bi[1] >= bj[3] {
                             continue;
                         }
@@ -697,9 +745,9 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, D
                             continue;
                         }
                         let (bi, bj, i, j) = if i < j {
-                            (bi, bj, i, j)
+                            (bi, bj, *i, *j)
                         } else {
-                            (bj, bi, j, i)
+                            (bj, bi, *j, *i)
                         };
                         let lo = DVec2::new(bi[0], bi[1]).max(DVec2::new(bj[0], bj[1]));
                         let hi = DVec2::new(bi[2], bi[3]).min(DVec2::new(bj[2], bj[3]));
@@ -709,8 +757,18 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, D
                         if tile_of(lo.x, tiles_x) != tx || tile_of(lo.y, tiles_y) != ty {
                             continue;
                         }
-                        let (pi, pj) = (&scene.polygons[*i as usize], &scene.polygons[*j as usize]);
-                        out.extend(crossing(pi, pj, a_pts, b_pts));
+                        let (pi, pj) = (&scene.polygons[i as usize], &scene.polygons[j as usize]);
+                        // Triangles' points without a copy to the heap.
+                        out.extend(match (triangle(pi), triangle(pj)) {
+                            (Some(a), Some(b)) => crossing(pi, pj, &a, &b),
+                            _ => {
+                                a_pts.clear();
+                                a_pts.extend(pi.points());
+                                b_pts.clear();
+                                b_pts.extend(pj.points());
+                                crossing(pi, pj, a_pts, b_pts)
+                            }
+                        });
                     }
                 }
                 out
@@ -718,6 +776,65 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, D
         )
         .collect();
     found.concat()
+}
+
+/// The indices of the shapes in the order of their boxes' left sides (in `f64::total_cmp`'s
+/// order), ties by index: the order the tiles' sweeps want.
+fn by_left_side(shapes: &[Shape]) -> Vec<u32> {
+    let keys: Vec<u64> = shapes
+        .iter()
+        .map(|s| ordered_bits_f64(s.bounds[0]))
+        .collect();
+    if keys.len() < RADIX_MIN {
+        order_by_key_naive(&keys)
+    } else {
+        order_by_key(&keys)
+    }
+}
+
+/// Fewer keys than this are ordered by the plain sort (the radix sort's counters would cost
+/// more than sorting them).
+const RADIX_MIN: usize = 1 << 12;
+
+/// The indices `0..keys.len()` ordered by key, ties by index: a least-significant-digit radix
+/// sort in four stable passes of 16 bits from the index order, equal to
+/// [`order_by_key_naive`]. A digit every key shares leaves the order as it is and is skipped.
+fn order_by_key(keys: &[u64]) -> Vec<u32> {
+    const BITS: u32 = 16;
+    const BUCKETS: usize = 1 << BITS;
+    let digit = |key: u64, pass: usize| (key >> (pass as u32 * BITS)) as usize & (BUCKETS - 1);
+    let n = keys.len();
+    let mut counts = vec![0u32; 4 * BUCKETS];
+    for &key in keys {
+        for pass in 0..4 {
+            counts[pass * BUCKETS + digit(key, pass)] += 1;
+        }
+    }
+    let mut order: Vec<u32> = (0..n as u32).collect();
+    let mut next = vec![0u32; n];
+    for (pass, counts) in counts.chunks_exact_mut(BUCKETS).enumerate() {
+        if n == 0 || counts[digit(keys[0], pass)] as usize == n {
+            continue;
+        }
+        let mut sum = 0;
+        for count in counts.iter_mut() {
+            (*count, sum) = (sum, sum + *count);
+        }
+        for &k in &order {
+            let slot = &mut counts[digit(keys[k as usize], pass)];
+            next[*slot as usize] = k;
+            *slot += 1;
+        }
+        std::mem::swap(&mut order, &mut next);
+    }
+    order
+}
+
+/// The naive twin of [`order_by_key`]: a comparison sort of `(key, index)` pairs.
+fn order_by_key_naive(keys: &[u64]) -> Vec<u32> {
+    let mut pairs: Vec<(u64, u32)> = keys.iter().zip(0..).map(|(&key, k)| (key, k)).collect();
+    pairs.sort_unstable();
+    pairs.into_iter().map(|(_, k)| k).collect()
 }
 
 /// The parameter range `[t0, t1]` of `a + t(b − a)`, `t ∈ [0, 1]`, with `y0 ≤ y ≤ y1`.
@@ -825,6 +942,22 @@ mod tests {
                 _ => {}
             }
             proptest::prop_assert_eq!(min_width_fast(&points).to_bits(), min_width(&points).to_bits());
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn radix_order_equals_sorted_order(
+            keys in proptest::collection::vec(proptest::num::u64::ANY, 0..3000),
+            spread in 0u32..64,
+            ties in 1u64..8,
+        ) {
+            // Keys over a few low bits (skipped digits, many ties) up to all 64.
+            let keys: Vec<u64> = keys
+                .iter()
+                .map(|&k| (k >> spread) / ties * ties)
+                .collect();
+            proptest::prop_assert_eq!(order_by_key(&keys), order_by_key_naive(&keys));
         }
     }
 
