@@ -31,7 +31,7 @@ use rayon::prelude::*;
 
 use super::adjacency::{Adjacency, edge_offsets};
 use super::floor::{ceil_i64, floor_i64};
-use super::{Facing, ScreenPolygon, ScreenScene};
+use super::{ScreenPolygon, ScreenScene};
 use crate::ordered::ordered_bits_f64;
 
 /// Thresholds for tagging small and thin polygons.
@@ -117,35 +117,33 @@ impl Tags {
             scene.polygons.len() + 1,
             "adjacency of another scene"
         );
-        let shapes: Vec<Shape> = scene
+        let parts: Vec<Chunk> = scene
             .polygons
-            .par_iter()
-            .map_init(Vec::new, |points, poly| Shape::of(poly, options, points))
-            .collect();
-        let parts: Vec<EdgeTags> = shapes
             .par_chunks(POLYGON_CHUNK)
             .enumerate()
             .map(|(c, chunk)| {
-                tag_edges(
+                tag_chunk(
                     scene,
                     adjacency,
                     &offsets,
-                    &shapes,
+                    options,
                     c * POLYGON_CHUNK,
-                    chunk.len(),
+                    chunk,
                 )
             })
             .collect();
         let mut edge_tags = BitVec::repeat(false, *offsets.last().unwrap() as usize);
-        let small_polygons = shapes.iter().filter(|s| s.small).count();
-        let mut tagged_edges = 0;
+        let mut shapes = Vec::with_capacity(parts.len());
+        let (mut tagged_edges, mut small_polygons) = (0, 0);
         let mut segments = Vec::new();
         for part in parts {
             tagged_edges += part.slots.len();
+            small_polygons += part.small;
             for slot in part.slots {
                 edge_tags.set(slot as usize, true);
             }
             segments.extend(part.segments);
+            shapes.push(part.shapes);
         }
         let intersection_lines = if options.intersections {
             let lines = intersection_segments(scene, &shapes);
@@ -267,30 +265,31 @@ impl Tags {
 /// Polygons per parallel task of [`Tags::build`].
 const POLYGON_CHUNK: usize = 4096;
 
-/// What the tag phase needs of one polygon, gathered in one pass over the scene.
+/// What the interpenetration search needs of one polygon, gathered in the pass that tags its
+/// edges.
 struct Shape {
-    /// The polygon's id (its index, by the scene's invariant).
-    id: u32,
-    /// Small or thin: every edge tagged.
-    small: bool,
-    back: bool,
     /// Bounds `[x0, y0, x1, y1]` and depth range `[z0, z1]`.
     bounds: [f64; 6],
 }
 
 impl Shape {
-    /// `points` is scratch (for polygons other than triangles).
-    fn of(poly: &ScreenPolygon, options: &TagOptions, points: &mut Vec<DVec2>) -> Shape {
+    /// The shape of `poly`, and whether it is small or thin (every edge tagged). `points` is
+    /// scratch (for polygons other than triangles). Inlined, so that the shape is built in
+    /// place.
+    #[inline(always)]
+    fn of(poly: &ScreenPolygon, options: &TagOptions, points: &mut Vec<DVec2>) -> (Shape, bool) {
         // One pass over the vertices: their bounds (as `poly.bounds()`) and the depth range,
-        // each folded in vertex order.
+        // each folded in vertex order. The depth range is only compared (as the naive twin's
+        // `f64::min`/`max` fold, which it equals but perhaps for the sign of a zero): with the
+        // accumulator never NaN, compare-and-select ignores NaN as `f64::min` does.
         let mut lo = DVec2::splat(f64::INFINITY);
         let mut hi = DVec2::splat(f64::NEG_INFINITY);
         let (mut z0, mut z1) = (f64::INFINITY, f64::NEG_INFINITY);
         for v in &poly.vertices {
             lo = lo.min(v.pos);
             hi = hi.max(v.pos);
-            z0 = z0.min(v.z);
-            z1 = z1.max(v.z);
+            z0 = if v.z < z0 { v.z } else { z0 };
+            z1 = if v.z > z1 { v.z } else { z1 };
         }
         // A triangle's points in an array: the tests below then unroll for three points.
         let small = match triangle(poly) {
@@ -301,12 +300,8 @@ impl Shape {
                 is_small(points, options)
             }
         };
-        Shape {
-            id: poly.id,
-            small,
-            back: poly.facing == Facing::Back,
-            bounds: [lo.x, lo.y, hi.x, hi.y, z0, z1],
-        }
+        let bounds = [lo.x, lo.y, hi.x, hi.y, z0, z1];
+        (Shape { bounds }, small)
     }
 }
 
@@ -336,22 +331,28 @@ fn is_small(points: &[DVec2], options: &TagOptions) -> bool {
 /// same operations, unrolled).
 fn min_width_fast(points: &[DVec2]) -> f64 {
     if let &[p0, p1, p2] = points {
-        // A zero-length edge is skipped as infinity, which `f64::min` from infinity leaves
-        // as skipping it; `f64::max(0.0, ·)` is the general loop's fold from zero (NaN gives
-        // zero).
+        // The general loop's folds as compare-and-select, the same bits: its fold from zero
+        // `f64::max(0.0, far)` of a magnitude (never −0) is `far` when positive and zero
+        // otherwise (NaN included); a zero-length edge is skipped as an infinite width; and
+        // `f64::min` from infinity ignores NaN widths as `w < best` does, with `best` never
+        // NaN and every zero +0.
         let width = |a: DVec2, b: DVec2, off: DVec2| {
             let d = b - a;
             let len = d.length();
+            let far = d.perp_dot(off - a).abs();
             if len != 0.0 {
-                f64::max(0.0, d.perp_dot(off - a).abs()) / len
+                (if far > 0.0 { far } else { 0.0 }) / len
             } else {
                 f64::INFINITY
             }
         };
-        return f64::INFINITY
-            .min(width(p0, p1, p2))
-            .min(width(p1, p2, p0))
-            .min(width(p2, p0, p1));
+        let mut best = f64::INFINITY;
+        for w in [width(p0, p1, p2), width(p1, p2, p0), width(p2, p0, p1)] {
+            if w < best {
+                best = w;
+            }
+        }
+        return best;
     }
     let n = points.len();
     let mut best = f64::INFINITY;
@@ -374,42 +375,54 @@ fn min_width_fast(points: &[DVec2]) -> f64 {
     best
 }
 
-/// The tagged edges of one chunk of polygons.
-struct EdgeTags {
+/// What the tag phase needs of one chunk of polygons, gathered in one pass.
+struct Chunk {
     /// Edge slots tagged, in order.
     slots: Vec<u32>,
     /// Their segments, in the same order.
     segments: Vec<(DVec2, DVec2)>,
+    /// Number of small or thin polygons.
+    small: usize,
+    /// The polygons' shapes, in order.
+    shapes: Vec<Shape>,
 }
 
-/// Tags the edges of polygons `first..first + count` (the per-polygon loop of
-/// [`Tags::build_naive`], without marking): only tagged edges touch the polygon itself.
-fn tag_edges(
+/// Tags the edges of the polygons `chunk`, the first of which is polygon `first` (the
+/// per-polygon loop of [`Tags::build_naive`], without marking), and takes their shapes: only
+/// tagged edges touch the polygon's vertices again.
+fn tag_chunk(
     scene: &ScreenScene,
     adjacency: &Adjacency,
     offsets: &[u32],
-    shapes: &[Shape],
+    options: &TagOptions,
     first: usize,
-    count: usize,
-) -> EdgeTags {
-    let mut out = EdgeTags {
+    chunk: &[ScreenPolygon],
+) -> Chunk {
+    let mut out = Chunk {
         slots: Vec::new(),
         segments: Vec::new(),
+        small: 0,
+        shapes: Vec::with_capacity(chunk.len()),
     };
-    for p in first..first + count {
-        let shape = &shapes[p];
-        let neighbours = adjacency.neighbours(shape.id);
+    let mut points = Vec::new();
+    for (p, poly) in (first..).zip(chunk) {
+        let (shape, small) = Shape::of(poly, options, &mut points);
+        out.shapes.push(shape);
+        out.small += usize::from(small);
+        let neighbours = adjacency.neighbours(poly.id);
         let mut tag = |e: usize| {
-            let v = &scene.polygons[p].vertices;
+            let v = &poly.vertices;
             out.slots.push(offsets[p] + e as u32);
             out.segments.push((v[e].pos, v[(e + 1) % v.len()].pos));
         };
-        if shape.small {
+        if small {
             (0..neighbours.len()).for_each(&mut tag);
             continue;
         }
         for (e, &q) in neighbours.iter().enumerate() {
-            if q == super::adjacency::NO_NEIGHBOUR || shapes[q as usize].back != shape.back {
+            if q == super::adjacency::NO_NEIGHBOUR
+                || scene.polygons[q as usize].facing != poly.facing
+            {
                 tag(e);
             }
         }
@@ -662,27 +675,13 @@ fn unseparated_crossing(
 /// sorted as a per-tile sort would leave it; each tile, in parallel, sweeps its bin, so only
 /// pairs whose boxes overlap in `x` are looked at. A pair is taken in the tile holding the
 /// least corner of the two boxes' intersection only, as in [`mark_intersections_naive`].
-fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, DVec2)> {
+fn intersection_segments(scene: &ScreenScene, shapes: &[Vec<Shape>]) -> Vec<(DVec2, DVec2)> {
     let tiles_x = (scene.width as f64 / TILE).ceil().max(1.0) as usize;
     let tiles_y = (scene.height as f64 / TILE).ceil().max(1.0) as usize;
-    // As `((v / TILE).floor().max(0.0) as usize).min(n - 1)`: the saturating cast truncates
-    // (the floor for `v ≥ 0`) and takes negative numbers and NaN to zero.
-    let tile_of = |v: f64, n: usize| ((v / TILE) as usize).min(n - 1);
+    // As `((v / TILE).floor().max(0.0) as usize).min(n - 1)`: the saturating cast truncates,
+    // which is the floor for `v ≥ 0` and zero or less otherwise, and takes NaN to zero.
+    let tile_of = |v: f64, n: usize| (((v / TILE) as i64).max(0) as usize).min(n - 1);
     let (w, h) = (scene.width as f64, scene.height as f64);
-    // Each shape's tiles `x0..=x1` × `y0..=y1` as `[x0, x1, y0, y1]`, taken once for the two
-    // passes of the counting sort; none (an empty range) when its box is off screen.
-    let ranges: Vec<[u32; 4]> = shapes
-        .iter()
-        .map(|s| {
-            let b = &s.bounds;
-            if b[2] < 0.0 || b[3] < 0.0 || b[0] > w || b[1] > h {
-                return [1, 0, 1, 0];
-            }
-            let (x0, x1) = (tile_of(b[0], tiles_x), tile_of(b[2], tiles_x));
-            let (y0, y1) = (tile_of(b[1], tiles_y), tile_of(b[3], tiles_y));
-            [x0 as u32, x1 as u32, y0 as u32, y1 as u32]
-        })
-        .collect();
     fn each_tile(r: &[u32; 4], tiles_x: usize, mut f: impl FnMut(usize)) {
         for ty in r[2] as usize..=r[3] as usize {
             for tx in r[0] as usize..=r[1] as usize {
@@ -690,18 +689,34 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, D
             }
         }
     }
+    // In one pass over the shapes: each one's tiles `x0..=x1` × `y0..=y1` as
+    // `[x0, x1, y0, y1]` (none, an empty range, when its box is off screen) beside its
+    // bounds, the tiles' counts for the counting sort, and the left sides' sort keys.
+    let count: usize = shapes.iter().map(Vec::len).sum();
     let tiles = tiles_x * tiles_y;
     let mut start = vec![0u32; tiles + 1];
-    for r in &ranges {
-        each_tile(r, tiles_x, |t| start[t + 1] += 1);
+    let mut spans: Vec<([u32; 4], [f64; 6])> = Vec::with_capacity(count);
+    let mut keys = Vec::with_capacity(count);
+    for s in shapes.iter().flatten() {
+        let b = &s.bounds;
+        let r = if b[2] < 0.0 || b[3] < 0.0 || b[0] > w || b[1] > h {
+            [1, 0, 1, 0]
+        } else {
+            let (x0, x1) = (tile_of(b[0], tiles_x), tile_of(b[2], tiles_x));
+            let (y0, y1) = (tile_of(b[1], tiles_y), tile_of(b[3], tiles_y));
+            [x0 as u32, x1 as u32, y0 as u32, y1 as u32]
+        };
+        each_tile(&r, tiles_x, |t| start[t + 1] += 1);
+        spans.push((r, *b));
+        keys.push(ordered_bits_f64(b[0]));
     }
     for t in 0..tiles {
         start[t + 1] += start[t];
     }
     let mut fill = start.clone();
     let mut binned = vec![0u32; start[tiles] as usize];
-    for k in by_left_side(shapes) {
-        each_tile(&ranges[k as usize], tiles_x, |t| {
+    for k in by_left_side(&keys) {
+        each_tile(&spans[k as usize].0, tiles_x, |t| {
             binned[fill[t] as usize] = k;
             fill[t] += 1;
         });
@@ -721,7 +736,7 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, D
                 // is monotone: this tile's column only if one of the boxes starts in it (all
                 // binned here start in it or before). A NaN side counts as starting here.
                 entries.extend(bin.iter().map(|&k| {
-                    let (r, b) = (&ranges[k as usize], &shapes[k as usize].bounds);
+                    let (r, b) = &spans[k as usize];
                     let column = r[0] as usize == tx || b[0].is_nan();
                     let row = r[2] as usize == ty || b[1].is_nan();
                     (*b, k, u8::from(column) | u8::from(row) << 1)
@@ -733,8 +748,8 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, D
                         }
                         // The naive twin's tests (all must hold; the cheapest to fail
                         // first), after a cheaper one they imply: the pair is owned by
-                        // the tile below only if one box starts in its column and one in
-                        // its row (see `starts`).
+                        // this tile only if one box starts in its column and one in its
+                        // row (the flags above).
                         if si | sj != 0b11 {
                             continue;
                         }
@@ -778,17 +793,14 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, D
     found.concat()
 }
 
-/// The indices of the shapes in the order of their boxes' left sides (in `f64::total_cmp`'s
-/// order), ties by index: the order the tiles' sweeps want.
-fn by_left_side(shapes: &[Shape]) -> Vec<u32> {
-    let keys: Vec<u64> = shapes
-        .iter()
-        .map(|s| ordered_bits_f64(s.bounds[0]))
-        .collect();
+/// The indices of the shapes in the order of their boxes' left sides (`keys`, their
+/// [`ordered_bits_f64`], in `f64::total_cmp`'s order), ties by index: the order the tiles'
+/// sweeps want.
+fn by_left_side(keys: &[u64]) -> Vec<u32> {
     if keys.len() < RADIX_MIN {
-        order_by_key_naive(&keys)
+        order_by_key_naive(keys)
     } else {
-        order_by_key(&keys)
+        order_by_key(keys)
     }
 }
 
@@ -796,19 +808,21 @@ fn by_left_side(shapes: &[Shape]) -> Vec<u32> {
 /// more than sorting them).
 const RADIX_MIN: usize = 1 << 12;
 
-/// The indices `0..keys.len()` ordered by key, ties by index: a least-significant-digit radix
-/// sort in four stable passes of 16 bits from the index order, equal to
-/// [`order_by_key_naive`]. A digit every key shares leaves the order as it is and is skipped.
+/// The indices `0..keys.len()` ordered by key, ties by index, equal to
+/// [`order_by_key_naive`]: a least-significant-digit radix sort of the keys' upper halves in
+/// two stable passes of 16 bits from the index order (a digit every key shares leaves the
+/// order as it is and is skipped), then each run of equal upper halves sorted by the whole
+/// key and index (runs are short for keys of distinct floats; all keys in one run is the plain
+/// sort).
 fn order_by_key(keys: &[u64]) -> Vec<u32> {
     const BITS: u32 = 16;
     const BUCKETS: usize = 1 << BITS;
-    let digit = |key: u64, pass: usize| (key >> (pass as u32 * BITS)) as usize & (BUCKETS - 1);
+    let digit = |key: u64, pass: usize| (key >> (32 + pass as u32 * BITS)) as usize & (BUCKETS - 1);
     let n = keys.len();
-    let mut counts = vec![0u32; 4 * BUCKETS];
+    let mut counts = vec![0u32; 2 * BUCKETS];
     for &key in keys {
-        for pass in 0..4 {
-            counts[pass * BUCKETS + digit(key, pass)] += 1;
-        }
+        counts[digit(key, 0)] += 1;
+        counts[BUCKETS + digit(key, 1)] += 1;
     }
     let mut order: Vec<u32> = (0..n as u32).collect();
     let mut next = vec![0u32; n];
@@ -826,6 +840,13 @@ fn order_by_key(keys: &[u64]) -> Vec<u32> {
             *slot += 1;
         }
         std::mem::swap(&mut order, &mut next);
+    }
+    let upper = |k: u32| keys[k as usize] >> 32;
+    for run in order.chunk_by_mut(|&a, &b| upper(a) == upper(b)) {
+        // Most runs are ties of one shared vertex, already in index order.
+        if !run.is_sorted_by_key(|&k| keys[k as usize]) {
+            run.sort_unstable_by_key(|&k| (keys[k as usize], k));
+        }
     }
     order
 }
@@ -950,12 +971,14 @@ mod tests {
         fn radix_order_equals_sorted_order(
             keys in proptest::collection::vec(proptest::num::u64::ANY, 0..3000),
             spread in 0u32..64,
+            shift in 0u32..64,
             ties in 1u64..8,
         ) {
-            // Keys over a few low bits (skipped digits, many ties) up to all 64.
+            // Keys over a few bits (skipped digits, runs of equal upper halves, many ties) up
+            // to all 64.
             let keys: Vec<u64> = keys
                 .iter()
-                .map(|&k| (k >> spread) / ties * ties)
+                .map(|&k| ((k >> spread) / ties * ties).rotate_left(shift))
                 .collect();
             proptest::prop_assert_eq!(order_by_key(&keys), order_by_key_naive(&keys));
         }
