@@ -14,16 +14,19 @@
 //! along them, so that the records resolve them per sub-sample.
 //!
 //! [`Tags::build`] is the fast path, equal bit for bit to [`Tags::build_naive`] (the plain
-//! loops, kept as the twin the tests hold it to): one parallel pass over the polygons gathers
-//! what tagging needs of each (a `Shape`: small or thin, facing, bounds and depth range), so
-//! that edge tagging touches a polygon again only for a tagged edge; the interpenetration
-//! search bins polygons with a counting sort and sweeps each tile's polygons sorted by their
-//! left side, testing depth ranges first; pixels are marked a row span at a time with word
-//! operations, in parallel bands of the bitmap. Everything is combined in a fixed order, and
-//! marking is an OR, so the result does not depend on the number of threads. Floors and
-//! ceilings are taken with integer casts (`floor_i64`): the baseline x86-64 target calls
-//! libm for `f64::floor`. On `mesh-field` the whole tag phase (adjacency and tags) went from
-//! about 315 ms to about 55 ms on one thread, on `layers-20k` from 75 ms to 33 ms.
+//! loops, kept as the twin the tests hold it to): one parallel pass over chunks of polygons
+//! tags each one's edges and gathers what the interpenetration search needs of it (a `Shape`:
+//! bounds and depth range), so that a polygon's vertices are touched again only for a tagged
+//! edge; triangles take fixed-size paths. The interpenetration search sorts the polygons once
+//! by their left side (a radix sort), bins them by tile with a counting sort in that order,
+//! and sweeps each tile's bin, testing tile ownership and depth ranges first; pixels are
+//! marked a row span at a time with word operations, in parallel bands of the bitmap.
+//! Everything is combined in a fixed order, and marking is an OR, so the result does not
+//! depend on the number of threads. Floors and ceilings are taken with integer casts
+//! (`floor_i64`): the baseline x86-64 target calls libm for `f64::floor`. On `mesh-field` the
+//! whole tag phase (adjacency and tags) went from about 315 ms to about 55 ms on one thread,
+//! on `layers-20k` from 75 ms to 33 ms; since then `Tags::build` on `mesh-field` went from
+//! 229.5 M to 160.4 M instructions (callgrind, one thread).
 
 use bitvec::vec::BitVec;
 use glam::DVec2;
@@ -31,7 +34,7 @@ use rayon::prelude::*;
 
 use super::adjacency::{Adjacency, edge_offsets};
 use super::floor::{ceil_i64, floor_i64};
-use super::{ScreenPolygon, ScreenScene};
+use super::{ScreenPolygon, ScreenScene, ScreenVertex};
 use crate::ordered::ordered_bits_f64;
 
 /// Thresholds for tagging small and thin polygons.
@@ -282,22 +285,31 @@ impl Shape {
         // each folded in vertex order. The depth range is only compared (as the naive twin's
         // `f64::min`/`max` fold, which it equals but perhaps for the sign of a zero): with the
         // accumulator never NaN, compare-and-select ignores NaN as `f64::min` does.
-        let mut lo = DVec2::splat(f64::INFINITY);
-        let mut hi = DVec2::splat(f64::NEG_INFINITY);
-        let (mut z0, mut z1) = (f64::INFINITY, f64::NEG_INFINITY);
-        for v in &poly.vertices {
-            lo = lo.min(v.pos);
-            hi = hi.max(v.pos);
-            z0 = if v.z < z0 { v.z } else { z0 };
-            z1 = if v.z > z1 { v.z } else { z1 };
-        }
-        // A triangle's points in an array: the tests below then unroll for three points.
-        let small = match triangle(poly) {
-            Some(t) => is_small(&t, options),
-            None => {
+        let empty = (
+            DVec2::splat(f64::INFINITY),
+            DVec2::splat(f64::NEG_INFINITY),
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
+        let add = |(lo, hi, z0, z1): (DVec2, DVec2, f64, f64), v: &ScreenVertex| {
+            (
+                lo.min(v.pos),
+                hi.max(v.pos),
+                if v.z < z0 { v.z } else { z0 },
+                if v.z > z1 { v.z } else { z1 },
+            )
+        };
+        // A triangle's three vertices unrolled, its points in an array: the small and thin
+        // tests then unroll for three points too.
+        let ((lo, hi, z0, z1), small) = match poly.vertices.as_slice() {
+            [a, b, c] => (
+                [a, b, c].into_iter().fold(empty, add),
+                is_small(&[a.pos, b.pos, c.pos], options),
+            ),
+            vertices => {
                 points.clear();
                 points.extend(poly.points());
-                is_small(points, options)
+                (vertices.iter().fold(empty, add), is_small(points, options))
             }
         };
         let bounds = [lo.x, lo.y, hi.x, hi.y, z0, z1];
@@ -419,10 +431,20 @@ fn tag_chunk(
             (0..neighbours.len()).for_each(&mut tag);
             continue;
         }
+        let open = |q: u32| {
+            q == super::adjacency::NO_NEIGHBOUR || scene.polygons[q as usize].facing != poly.facing
+        };
+        // A triangle's three edges unrolled.
+        if let &[q0, q1, q2] = neighbours {
+            for (e, q) in [q0, q1, q2].into_iter().enumerate() {
+                if open(q) {
+                    tag(e);
+                }
+            }
+            continue;
+        }
         for (e, &q) in neighbours.iter().enumerate() {
-            if q == super::adjacency::NO_NEIGHBOUR
-                || scene.polygons[q as usize].facing != poly.facing
-            {
+            if open(q) {
                 tag(e);
             }
         }
@@ -683,6 +705,10 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Vec<Shape>]) -> Vec<(DVe
     let tile_of = |v: f64, n: usize| (((v / TILE) as i64).max(0) as usize).min(n - 1);
     let (w, h) = (scene.width as f64, scene.height as f64);
     fn each_tile(r: &[u32; 4], tiles_x: usize, mut f: impl FnMut(usize)) {
+        // Most boxes of a dense mesh lie in one tile.
+        if r[0] == r[1] && r[2] == r[3] {
+            return f(r[2] as usize * tiles_x + r[0] as usize);
+        }
         for ty in r[2] as usize..=r[3] as usize {
             for tx in r[0] as usize..=r[1] as usize {
                 f(ty * tiles_x + tx);
@@ -691,12 +717,11 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Vec<Shape>]) -> Vec<(DVe
     }
     // In one pass over the shapes: each one's tiles `x0..=x1` × `y0..=y1` as
     // `[x0, x1, y0, y1]` (none, an empty range, when its box is off screen) beside its
-    // bounds, the tiles' counts for the counting sort, and the left sides' sort keys.
+    // bounds, and the tiles' counts for the counting sort; then the left sides' sort keys.
     let count: usize = shapes.iter().map(Vec::len).sum();
     let tiles = tiles_x * tiles_y;
     let mut start = vec![0u32; tiles + 1];
     let mut spans: Vec<([u32; 4], [f64; 6])> = Vec::with_capacity(count);
-    let mut keys = Vec::with_capacity(count);
     for s in shapes.iter().flatten() {
         let b = &s.bounds;
         let r = if b[2] < 0.0 || b[3] < 0.0 || b[0] > w || b[1] > h {
@@ -708,8 +733,8 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Vec<Shape>]) -> Vec<(DVe
         };
         each_tile(&r, tiles_x, |t| start[t + 1] += 1);
         spans.push((r, *b));
-        keys.push(ordered_bits_f64(b[0]));
     }
+    let keys: Vec<u64> = spans.iter().map(|(_, b)| ordered_bits_f64(b[0])).collect();
     for t in 0..tiles {
         start[t + 1] += start[t];
     }
