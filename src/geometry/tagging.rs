@@ -14,16 +14,19 @@
 //! along them, so that the records resolve them per sub-sample.
 //!
 //! [`Tags::build`] is the fast path, equal bit for bit to [`Tags::build_naive`] (the plain
-//! loops, kept as the twin the tests hold it to): one parallel pass over the polygons gathers
-//! what tagging needs of each (a `Shape`: small or thin, facing, bounds and depth range), so
-//! that edge tagging touches a polygon again only for a tagged edge; the interpenetration
-//! search bins polygons with a counting sort and sweeps each tile's polygons sorted by their
-//! left side, testing depth ranges first; pixels are marked a row span at a time with word
-//! operations, in parallel bands of the bitmap. Everything is combined in a fixed order, and
-//! marking is an OR, so the result does not depend on the number of threads. Floors and
-//! ceilings are taken with integer casts (`floor_i64`): the baseline x86-64 target calls
-//! libm for `f64::floor`. On `mesh-field` the whole tag phase (adjacency and tags) went from
-//! about 315 ms to about 55 ms on one thread, on `layers-20k` from 75 ms to 33 ms.
+//! loops, kept as the twin the tests hold it to): one parallel pass over chunks of polygons
+//! tags each one's edges and gathers what the interpenetration search needs of it (a `Shape`:
+//! bounds and depth range), so that a polygon's vertices are touched again only for a tagged
+//! edge; triangles take fixed-size paths. The interpenetration search sorts the polygons once
+//! by their left side (a radix sort), bins them by tile with a counting sort in that order,
+//! and sweeps each tile's bin, testing tile ownership and depth ranges first; pixels are
+//! marked a row span at a time with word operations, in parallel bands of the bitmap.
+//! Everything is combined in a fixed order, and marking is an OR, so the result does not
+//! depend on the number of threads. Floors and ceilings are taken with integer casts
+//! (`floor_i64`): the baseline x86-64 target calls libm for `f64::floor`. On `mesh-field` the
+//! whole tag phase (adjacency and tags) went from about 315 ms to about 55 ms on one thread,
+//! on `layers-20k` from 75 ms to 33 ms; since then `Tags::build` on `mesh-field` went from
+//! 229.5 M to 160.4 M instructions (callgrind, one thread).
 
 use bitvec::vec::BitVec;
 use glam::DVec2;
@@ -31,7 +34,7 @@ use rayon::prelude::*;
 
 use super::adjacency::{Adjacency, edge_offsets};
 use super::floor::{ceil_i64, floor_i64};
-use super::{Facing, ScreenPolygon, ScreenScene};
+use super::{ScreenPolygon, ScreenScene, ScreenVertex};
 use crate::ordered::ordered_bits_f64;
 
 /// Thresholds for tagging small and thin polygons.
@@ -117,35 +120,33 @@ impl Tags {
             scene.polygons.len() + 1,
             "adjacency of another scene"
         );
-        let shapes: Vec<Shape> = scene
+        let parts: Vec<Chunk> = scene
             .polygons
-            .par_iter()
-            .map_init(Vec::new, |points, poly| Shape::of(poly, options, points))
-            .collect();
-        let parts: Vec<EdgeTags> = shapes
             .par_chunks(POLYGON_CHUNK)
             .enumerate()
             .map(|(c, chunk)| {
-                tag_edges(
+                tag_chunk(
                     scene,
                     adjacency,
                     &offsets,
-                    &shapes,
+                    options,
                     c * POLYGON_CHUNK,
-                    chunk.len(),
+                    chunk,
                 )
             })
             .collect();
         let mut edge_tags = BitVec::repeat(false, *offsets.last().unwrap() as usize);
-        let small_polygons = shapes.iter().filter(|s| s.small).count();
-        let mut tagged_edges = 0;
+        let mut shapes = Vec::with_capacity(parts.len());
+        let (mut tagged_edges, mut small_polygons) = (0, 0);
         let mut segments = Vec::new();
         for part in parts {
             tagged_edges += part.slots.len();
+            small_polygons += part.small;
             for slot in part.slots {
                 edge_tags.set(slot as usize, true);
             }
             segments.extend(part.segments);
+            shapes.push(part.shapes);
         }
         let intersection_lines = if options.intersections {
             let lines = intersection_segments(scene, &shapes);
@@ -267,43 +268,69 @@ impl Tags {
 /// Polygons per parallel task of [`Tags::build`].
 const POLYGON_CHUNK: usize = 4096;
 
-/// What the tag phase needs of one polygon, gathered in one pass over the scene.
+/// What the interpenetration search needs of one polygon, gathered in the pass that tags its
+/// edges.
 struct Shape {
-    /// The polygon's id (its index, by the scene's invariant).
-    id: u32,
-    /// Small or thin: every edge tagged.
-    small: bool,
-    back: bool,
     /// Bounds `[x0, y0, x1, y1]` and depth range `[z0, z1]`.
     bounds: [f64; 6],
 }
 
 impl Shape {
-    /// `points` is scratch.
-    fn of(poly: &ScreenPolygon, options: &TagOptions, points: &mut Vec<DVec2>) -> Shape {
-        // One pass over the vertices: the points, their bounds (as `poly.bounds()`) and the
-        // depth range, each folded in vertex order.
-        points.clear();
-        let mut lo = DVec2::splat(f64::INFINITY);
-        let mut hi = DVec2::splat(f64::NEG_INFINITY);
-        let (mut z0, mut z1) = (f64::INFINITY, f64::NEG_INFINITY);
-        for v in &poly.vertices {
-            points.push(v.pos);
-            lo = lo.min(v.pos);
-            hi = hi.max(v.pos);
-            z0 = z0.min(v.z);
-            z1 = z1.max(v.z);
-        }
-        // `poly.area()` is this signed area, of a fresh copy of the points.
-        let small = super::clip::signed_area(points) < options.small_area
-            || min_width_fast(points) < options.thin_width;
-        Shape {
-            id: poly.id,
-            small,
-            back: poly.facing == Facing::Back,
-            bounds: [lo.x, lo.y, hi.x, hi.y, z0, z1],
-        }
+    /// The shape of `poly`, and whether it is small or thin (every edge tagged). `points` is
+    /// scratch (for polygons other than triangles). Inlined, so that the shape is built in
+    /// place.
+    #[inline(always)]
+    fn of(poly: &ScreenPolygon, options: &TagOptions, points: &mut Vec<DVec2>) -> (Shape, bool) {
+        // One pass over the vertices: their bounds (as `poly.bounds()`) and the depth range,
+        // each folded in vertex order. The depth range is only compared (as the naive twin's
+        // `f64::min`/`max` fold, which it equals but perhaps for the sign of a zero): with the
+        // accumulator never NaN, compare-and-select ignores NaN as `f64::min` does.
+        let empty = (
+            DVec2::splat(f64::INFINITY),
+            DVec2::splat(f64::NEG_INFINITY),
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
+        let add = |(lo, hi, z0, z1): (DVec2, DVec2, f64, f64), v: &ScreenVertex| {
+            (
+                lo.min(v.pos),
+                hi.max(v.pos),
+                if v.z < z0 { v.z } else { z0 },
+                if v.z > z1 { v.z } else { z1 },
+            )
+        };
+        // A triangle's three vertices unrolled, its points in an array: the small and thin
+        // tests then unroll for three points too.
+        let ((lo, hi, z0, z1), small) = match poly.vertices.as_slice() {
+            [a, b, c] => (
+                [a, b, c].into_iter().fold(empty, add),
+                is_small(&[a.pos, b.pos, c.pos], options),
+            ),
+            vertices => {
+                points.clear();
+                points.extend(poly.points());
+                (vertices.iter().fold(empty, add), is_small(points, options))
+            }
+        };
+        let bounds = [lo.x, lo.y, hi.x, hi.y, z0, z1];
+        (Shape { bounds }, small)
     }
+}
+
+/// The points of a triangle, or none for another polygon.
+fn triangle(poly: &ScreenPolygon) -> Option<[DVec2; 3]> {
+    match poly.vertices.as_slice() {
+        [a, b, c] => Some([a.pos, b.pos, c.pos]),
+        _ => None,
+    }
+}
+
+/// Small or thin, as [`Tags::build_naive`] decides (`poly.area()` is this signed area, of a
+/// fresh copy of the points).
+#[inline(always)]
+fn is_small(points: &[DVec2], options: &TagOptions) -> bool {
+    super::clip::signed_area(points) < options.small_area
+        || min_width_fast(points) < options.thin_width
 }
 
 /// [`min_width`] with one division per edge instead of one per vertex and edge: dividing by
@@ -316,16 +343,28 @@ impl Shape {
 /// same operations, unrolled).
 fn min_width_fast(points: &[DVec2]) -> f64 {
     if let &[p0, p1, p2] = points {
+        // The general loop's folds as compare-and-select, the same bits: its fold from zero
+        // `f64::max(0.0, far)` of a magnitude (never −0) is `far` when positive and zero
+        // otherwise (NaN included); a zero-length edge is skipped as an infinite width; and
+        // `f64::min` from infinity ignores NaN widths as `w < best` does, with `best` never
+        // NaN and every zero +0.
         let width = |a: DVec2, b: DVec2, off: DVec2| {
             let d = b - a;
             let len = d.length();
-            // `f64::max(0.0, ·)` as the general loop's fold from zero (NaN gives zero).
-            (len != 0.0).then(|| f64::max(0.0, d.perp_dot(off - a).abs()) / len)
+            let far = d.perp_dot(off - a).abs();
+            if len != 0.0 {
+                (if far > 0.0 { far } else { 0.0 }) / len
+            } else {
+                f64::INFINITY
+            }
         };
-        return [width(p0, p1, p2), width(p1, p2, p0), width(p2, p0, p1)]
-            .into_iter()
-            .flatten()
-            .fold(f64::INFINITY, f64::min);
+        let mut best = f64::INFINITY;
+        for w in [width(p0, p1, p2), width(p1, p2, p0), width(p2, p0, p1)] {
+            if w < best {
+                best = w;
+            }
+        }
+        return best;
     }
     let n = points.len();
     let mut best = f64::INFINITY;
@@ -348,42 +387,65 @@ fn min_width_fast(points: &[DVec2]) -> f64 {
     best
 }
 
-/// The tagged edges of one chunk of polygons.
-struct EdgeTags {
+/// What the tag phase needs of one chunk of polygons, gathered in one pass.
+struct Chunk {
     /// Edge slots tagged, in order.
     slots: Vec<u32>,
     /// Their segments, in the same order.
     segments: Vec<(DVec2, DVec2)>,
+    /// Number of small or thin polygons.
+    small: usize,
+    /// The polygons' shapes, in order.
+    shapes: Vec<Shape>,
 }
 
-/// Tags the edges of polygons `first..first + count` (the per-polygon loop of
-/// [`Tags::build_naive`], without marking): only tagged edges touch the polygon itself.
-fn tag_edges(
+/// Tags the edges of the polygons `chunk`, the first of which is polygon `first` (the
+/// per-polygon loop of [`Tags::build_naive`], without marking), and takes their shapes: only
+/// tagged edges touch the polygon's vertices again.
+fn tag_chunk(
     scene: &ScreenScene,
     adjacency: &Adjacency,
     offsets: &[u32],
-    shapes: &[Shape],
+    options: &TagOptions,
     first: usize,
-    count: usize,
-) -> EdgeTags {
-    let mut out = EdgeTags {
+    chunk: &[ScreenPolygon],
+) -> Chunk {
+    let mut out = Chunk {
         slots: Vec::new(),
         segments: Vec::new(),
+        small: 0,
+        shapes: Vec::with_capacity(chunk.len()),
     };
-    for p in first..first + count {
-        let shape = &shapes[p];
-        let base = offsets[p];
-        let n = (offsets[p + 1] - base) as usize;
-        let neighbours = adjacency.neighbours(shape.id);
-        for e in 0..n {
-            let tagged = shape.small || {
-                let q = neighbours[e];
-                q == super::adjacency::NO_NEIGHBOUR || shapes[q as usize].back != shape.back
-            };
-            if tagged {
-                let v = &scene.polygons[p].vertices;
-                out.slots.push(base + e as u32);
-                out.segments.push((v[e].pos, v[(e + 1) % n].pos));
+    let mut points = Vec::new();
+    for (p, poly) in (first..).zip(chunk) {
+        let (shape, small) = Shape::of(poly, options, &mut points);
+        out.shapes.push(shape);
+        out.small += usize::from(small);
+        let neighbours = adjacency.neighbours(poly.id);
+        let mut tag = |e: usize| {
+            let v = &poly.vertices;
+            out.slots.push(offsets[p] + e as u32);
+            out.segments.push((v[e].pos, v[(e + 1) % v.len()].pos));
+        };
+        if small {
+            (0..neighbours.len()).for_each(&mut tag);
+            continue;
+        }
+        let open = |q: u32| {
+            q == super::adjacency::NO_NEIGHBOUR || scene.polygons[q as usize].facing != poly.facing
+        };
+        // A triangle's three edges unrolled.
+        if let &[q0, q1, q2] = neighbours {
+            for (e, q) in [q0, q1, q2].into_iter().enumerate() {
+                if open(q) {
+                    tag(e);
+                }
+            }
+            continue;
+        }
+        for (e, &q) in neighbours.iter().enumerate() {
+            if open(q) {
+                tag(e);
             }
         }
     }
@@ -557,7 +619,11 @@ fn mark_intersections_naive(scene: &ScreenScene, pixels: &mut BitVec, radius: f6
                     continue;
                 }
                 let (pi, pj) = (&scene.polygons[i], &scene.polygons[j]);
-                if let Some((a, b)) = crossing(pi, pj, &mut a_pts, &mut b_pts) {
+                a_pts.clear();
+                a_pts.extend(pi.points());
+                b_pts.clear();
+                b_pts.extend(pj.points());
+                if let Some((a, b)) = crossing(pi, pj, &a_pts, &b_pts) {
                     mark_segment(pixels, scene.width, scene.height, a, b, radius);
                     lines += 1;
                 }
@@ -569,22 +635,30 @@ fn mark_intersections_naive(scene: &ScreenScene, pixels: &mut BitVec, radius: f6
 
 /// The segment of the line where the depth planes of `pi` and `pj` cross inside their common
 /// region, when they overlap with positive area and their depth difference changes sign over
-/// it. `a_pts` and `b_pts` are scratch.
+/// it. `a_pts` and `b_pts` are their points. Inlined, so that a triangle pair's screening
+/// unrolls for arrays of three.
+#[inline]
 fn crossing(
     pi: &ScreenPolygon,
     pj: &ScreenPolygon,
-    a_pts: &mut Vec<DVec2>,
-    b_pts: &mut Vec<DVec2>,
+    a_pts: &[DVec2],
+    b_pts: &[DVec2],
 ) -> Option<(DVec2, DVec2)> {
-    a_pts.clear();
-    a_pts.extend(pi.points());
-    b_pts.clear();
-    b_pts.extend(pj.points());
     // Screen pairs that cannot overlap (e.g. neighbours across a shared edge) without
     // clipping.
     if super::clip::separated(a_pts, b_pts, 1e-9) {
         return None;
     }
+    unseparated_crossing(pi, pj, a_pts, b_pts)
+}
+
+/// [`crossing`] of a pair not separated.
+fn unseparated_crossing(
+    pi: &ScreenPolygon,
+    pj: &ScreenPolygon,
+    a_pts: &[DVec2],
+    b_pts: &[DVec2],
+) -> Option<(DVec2, DVec2)> {
     let common = super::clip::intersect(a_pts, b_pts);
     if super::clip::signed_area(&common) <= 1e-12 {
         return None;
@@ -618,78 +692,92 @@ fn crossing(
 /// The crossing segments ([`crossing`]) of every pair of polygons whose boxes overlap with
 /// positive area and whose depth ranges meet, in no particular order but deterministically.
 ///
-/// Polygons are binned by screen tile (counting sort into one array); each tile, in
-/// parallel, sorts its polygons by their boxes' left side and sweeps, so only pairs whose
-/// boxes overlap in `x` are looked at. A pair is taken in the tile holding the least corner
-/// of the two boxes' intersection only, as in [`mark_intersections_naive`].
-fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, DVec2)> {
+/// Polygons are sorted once by their boxes' left side ([`by_left_side`]) and binned by
+/// screen tile in that order (counting sort into one array), so each tile's bin comes out
+/// sorted as a per-tile sort would leave it; each tile, in parallel, sweeps its bin, so only
+/// pairs whose boxes overlap in `x` are looked at. A pair is taken in the tile holding the
+/// least corner of the two boxes' intersection only, as in [`mark_intersections_naive`].
+fn intersection_segments(scene: &ScreenScene, shapes: &[Vec<Shape>]) -> Vec<(DVec2, DVec2)> {
     let tiles_x = (scene.width as f64 / TILE).ceil().max(1.0) as usize;
     let tiles_y = (scene.height as f64 / TILE).ceil().max(1.0) as usize;
-    // As `((v / TILE).floor().max(0.0) as usize).min(n - 1)`.
-    let tile_of = |v: f64, n: usize| (floor_i64(v / TILE).max(0) as usize).min(n - 1);
+    // As `((v / TILE).floor().max(0.0) as usize).min(n - 1)`: the saturating cast truncates,
+    // which is the floor for `v ≥ 0` and zero or less otherwise, and takes NaN to zero.
+    let tile_of = |v: f64, n: usize| (((v / TILE) as i64).max(0) as usize).min(n - 1);
     let (w, h) = (scene.width as f64, scene.height as f64);
-    // Each shape's tiles `x0..=x1` × `y0..=y1` as `[x0, x1, y0, y1]`, taken once for the two
-    // passes of the counting sort; none (an empty range) when its box is off screen.
-    let ranges: Vec<[u32; 4]> = shapes
-        .iter()
-        .map(|s| {
-            let b = &s.bounds;
-            if b[2] < 0.0 || b[3] < 0.0 || b[0] > w || b[1] > h {
-                return [1, 0, 1, 0];
-            }
-            let (x0, x1) = (tile_of(b[0], tiles_x), tile_of(b[2], tiles_x));
-            let (y0, y1) = (tile_of(b[1], tiles_y), tile_of(b[3], tiles_y));
-            [x0 as u32, x1 as u32, y0 as u32, y1 as u32]
-        })
-        .collect();
     fn each_tile(r: &[u32; 4], tiles_x: usize, mut f: impl FnMut(usize)) {
+        // Most boxes of a dense mesh lie in one tile.
+        if r[0] == r[1] && r[2] == r[3] {
+            return f(r[2] as usize * tiles_x + r[0] as usize);
+        }
         for ty in r[2] as usize..=r[3] as usize {
             for tx in r[0] as usize..=r[1] as usize {
                 f(ty * tiles_x + tx);
             }
         }
     }
+    // In one pass over the shapes: each one's tiles `x0..=x1` × `y0..=y1` as
+    // `[x0, x1, y0, y1]` (none, an empty range, when its box is off screen) beside its
+    // bounds, and the tiles' counts for the counting sort; then the left sides' sort keys.
+    let count: usize = shapes.iter().map(Vec::len).sum();
     let tiles = tiles_x * tiles_y;
     let mut start = vec![0u32; tiles + 1];
-    for r in &ranges {
-        each_tile(r, tiles_x, |t| start[t + 1] += 1);
+    let mut spans: Vec<([u32; 4], [f64; 6])> = Vec::with_capacity(count);
+    for s in shapes.iter().flatten() {
+        let b = &s.bounds;
+        let r = if b[2] < 0.0 || b[3] < 0.0 || b[0] > w || b[1] > h {
+            [1, 0, 1, 0]
+        } else {
+            let (x0, x1) = (tile_of(b[0], tiles_x), tile_of(b[2], tiles_x));
+            let (y0, y1) = (tile_of(b[1], tiles_y), tile_of(b[3], tiles_y));
+            [x0 as u32, x1 as u32, y0 as u32, y1 as u32]
+        };
+        each_tile(&r, tiles_x, |t| start[t + 1] += 1);
+        spans.push((r, *b));
     }
+    let keys: Vec<u64> = spans.iter().map(|(_, b)| ordered_bits_f64(b[0])).collect();
     for t in 0..tiles {
         start[t + 1] += start[t];
     }
     let mut fill = start.clone();
     let mut binned = vec![0u32; start[tiles] as usize];
-    for (k, r) in ranges.iter().enumerate() {
-        each_tile(r, tiles_x, |t| {
-            binned[fill[t] as usize] = k as u32;
+    for k in by_left_side(&keys) {
+        each_tile(&spans[k as usize].0, tiles_x, |t| {
+            binned[fill[t] as usize] = k;
             fill[t] += 1;
         });
     }
     let found: Vec<Vec<(DVec2, DVec2)>> = (0..tiles)
         .into_par_iter()
         .map_init(
-            || (Vec::new(), Vec::new(), Vec::new(), Vec::new()),
-            |(keys, order, a_pts, b_pts), t| {
+            || (Vec::new(), Vec::new(), Vec::new()),
+            |(entries, a_pts, b_pts), t| {
                 let (tx, ty) = (t % tiles_x, t / tiles_x);
                 let bin = &binned[start[t] as usize..start[t + 1] as usize];
                 let mut out = Vec::new();
-                // By left side (in `f64::total_cmp`'s order), then index: sorted as small
-                // integer pairs, then gathered.
-                keys.clear();
-                keys.extend(
-                    bin.iter()
-                        .map(|&k| (ordered_bits_f64(shapes[k as usize].bounds[0]), k)),
-                );
-                keys.sort_unstable();
-                order.clear();
-                order.extend(keys.iter().map(|&(_, k)| (shapes[k as usize].bounds, k)));
-                for (n, (bi, i)) in order.iter().enumerate() {
-                    for (bj, j) in &order[n + 1..] {
+                entries.clear();
+                // Whether the box starts in this tile's column (bit 0) and row (bit 1). A
+                // pair is owned by the tile of `tile_of` of the larger of the left (top)
+                // sides, which for sides not NaN is the larger of their tiles, as `tile_of`
+                // is monotone: this tile's column only if one of the boxes starts in it (all
+                // binned here start in it or before). A NaN side counts as starting here.
+                entries.extend(bin.iter().map(|&k| {
+                    let (r, b) = &spans[k as usize];
+                    let column = r[0] as usize == tx || b[0].is_nan();
+                    let row = r[2] as usize == ty || b[1].is_nan();
+                    (*b, k, u8::from(column) | u8::from(row) << 1)
+                }));
+                for (n, (bi, i, si)) in entries.iter().enumerate() {
+                    for (bj, j, sj) in &entries[n + 1..] {
                         if bj[0] >= bi[2] {
                             break;
                         }
                         // The naive twin's tests (all must hold; the cheapest to fail
-                        // first: overlap in y, then in depth), in its order of the pair.
+                        // first), after a cheaper one they imply: the pair is owned by
+                        // this tile only if one box starts in its column and one in its
+                        // row (the flags above).
+                        if si | sj != 0b11 {
+                            continue;
+                        }
                         if bj[1] >= bi[3] || bi[1] >= bj[3] {
                             continue;
                         }
@@ -697,9 +785,9 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, D
                             continue;
                         }
                         let (bi, bj, i, j) = if i < j {
-                            (bi, bj, i, j)
+                            (bi, bj, *i, *j)
                         } else {
-                            (bj, bi, j, i)
+                            (bj, bi, *j, *i)
                         };
                         let lo = DVec2::new(bi[0], bi[1]).max(DVec2::new(bj[0], bj[1]));
                         let hi = DVec2::new(bi[2], bi[3]).min(DVec2::new(bj[2], bj[3]));
@@ -709,8 +797,18 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, D
                         if tile_of(lo.x, tiles_x) != tx || tile_of(lo.y, tiles_y) != ty {
                             continue;
                         }
-                        let (pi, pj) = (&scene.polygons[*i as usize], &scene.polygons[*j as usize]);
-                        out.extend(crossing(pi, pj, a_pts, b_pts));
+                        let (pi, pj) = (&scene.polygons[i as usize], &scene.polygons[j as usize]);
+                        // Triangles' points without a copy to the heap.
+                        out.extend(match (triangle(pi), triangle(pj)) {
+                            (Some(a), Some(b)) => crossing(pi, pj, &a, &b),
+                            _ => {
+                                a_pts.clear();
+                                a_pts.extend(pi.points());
+                                b_pts.clear();
+                                b_pts.extend(pj.points());
+                                crossing(pi, pj, a_pts, b_pts)
+                            }
+                        });
                     }
                 }
                 out
@@ -718,6 +816,71 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Shape]) -> Vec<(DVec2, D
         )
         .collect();
     found.concat()
+}
+
+/// The indices of the shapes in the order of their boxes' left sides (`keys`, their
+/// [`ordered_bits_f64`], in `f64::total_cmp`'s order), ties by index: the order the tiles'
+/// sweeps want.
+fn by_left_side(keys: &[u64]) -> Vec<u32> {
+    if keys.len() < RADIX_MIN {
+        order_by_key_naive(keys)
+    } else {
+        order_by_key(keys)
+    }
+}
+
+/// Fewer keys than this are ordered by the plain sort (the radix sort's counters would cost
+/// more than sorting them).
+const RADIX_MIN: usize = 1 << 12;
+
+/// The indices `0..keys.len()` ordered by key, ties by index, equal to
+/// [`order_by_key_naive`]: a least-significant-digit radix sort of the keys' upper halves in
+/// two stable passes of 16 bits from the index order (a digit every key shares leaves the
+/// order as it is and is skipped), then each run of equal upper halves sorted by the whole
+/// key and index (runs are short for keys of distinct floats; all keys in one run is the plain
+/// sort).
+fn order_by_key(keys: &[u64]) -> Vec<u32> {
+    const BITS: u32 = 16;
+    const BUCKETS: usize = 1 << BITS;
+    let digit = |key: u64, pass: usize| (key >> (32 + pass as u32 * BITS)) as usize & (BUCKETS - 1);
+    let n = keys.len();
+    let mut counts = vec![0u32; 2 * BUCKETS];
+    for &key in keys {
+        counts[digit(key, 0)] += 1;
+        counts[BUCKETS + digit(key, 1)] += 1;
+    }
+    let mut order: Vec<u32> = (0..n as u32).collect();
+    let mut next = vec![0u32; n];
+    for (pass, counts) in counts.chunks_exact_mut(BUCKETS).enumerate() {
+        if n == 0 || counts[digit(keys[0], pass)] as usize == n {
+            continue;
+        }
+        let mut sum = 0;
+        for count in counts.iter_mut() {
+            (*count, sum) = (sum, sum + *count);
+        }
+        for &k in &order {
+            let slot = &mut counts[digit(keys[k as usize], pass)];
+            next[*slot as usize] = k;
+            *slot += 1;
+        }
+        std::mem::swap(&mut order, &mut next);
+    }
+    let upper = |k: u32| keys[k as usize] >> 32;
+    for run in order.chunk_by_mut(|&a, &b| upper(a) == upper(b)) {
+        // Most runs are ties of one shared vertex, already in index order.
+        if !run.is_sorted_by_key(|&k| keys[k as usize]) {
+            run.sort_unstable_by_key(|&k| (keys[k as usize], k));
+        }
+    }
+    order
+}
+
+/// The naive twin of [`order_by_key`]: a comparison sort of `(key, index)` pairs.
+fn order_by_key_naive(keys: &[u64]) -> Vec<u32> {
+    let mut pairs: Vec<(u64, u32)> = keys.iter().zip(0..).map(|(&key, k)| (key, k)).collect();
+    pairs.sort_unstable();
+    pairs.into_iter().map(|(_, k)| k).collect()
 }
 
 /// The parameter range `[t0, t1]` of `a + t(b − a)`, `t ∈ [0, 1]`, with `y0 ≤ y ≤ y1`.
@@ -825,6 +988,24 @@ mod tests {
                 _ => {}
             }
             proptest::prop_assert_eq!(min_width_fast(&points).to_bits(), min_width(&points).to_bits());
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn radix_order_equals_sorted_order(
+            keys in proptest::collection::vec(proptest::num::u64::ANY, 0..3000),
+            spread in 0u32..64,
+            shift in 0u32..64,
+            ties in 1u64..8,
+        ) {
+            // Keys over a few bits (skipped digits, runs of equal upper halves, many ties) up
+            // to all 64.
+            let keys: Vec<u64> = keys
+                .iter()
+                .map(|&k| ((k >> spread) / ties * ties).rotate_left(shift))
+                .collect();
+            proptest::prop_assert_eq!(order_by_key(&keys), order_by_key_naive(&keys));
         }
     }
 
