@@ -115,10 +115,14 @@ fn a_quick_study_writes_sane_files_and_records_memory_follows_the_tagged_pixels(
     // of the tagged pixels alone (settling, the default, gives a record whose one surface
     // covers the footprint no slot: see `settling_changes_memory_not_the_picture` in
     // tests/records.rs).
-    let methods: Vec<Method> = ["point", "records/settle=off", "records/tagging=off/settle=off"]
-        .iter()
-        .map(|s| s.parse().unwrap())
-        .collect();
+    let methods: Vec<Method> = [
+        "point",
+        "records/settle=off",
+        "records/tagging=off/settle=off",
+    ]
+    .iter()
+    .map(|s| s.parse().unwrap())
+    .collect();
     let specs: Vec<String> = methods.iter().map(Method::spec).collect();
     let (point, records, untagged) = (&specs[0], &specs[1], &specs[2]);
     let mut options = ScalingOptions::quick(methods);
