@@ -12,12 +12,15 @@
 //!    footprint (the interior run of Crow's filtering tiler);
 //! 3. **count** — visible candidate fragments per record, so that every record gets exactly
 //!    `min(count, K)` slots: memory follows the scene; and per polygon the bounding window of
-//!    its visible candidates, the only part the draw walks;
+//!    its visible candidates, the only part the draw walks. A record whose one visible
+//!    candidate covers its whole footprint and is the z-buffer's sample there (an edge hidden
+//!    behind a nearer surface) is *settled*: it keeps the z-buffer's colour, which is what its
+//!    resolve would give, and gets no slot ([`RecordsOptions::settle`]);
 //! 4. **draw** — the filtering tiler (Fig. 12) over each polygon whose footprint meets a tagged
 //!    pixel: every tagged pixel it reaches and does not cull gets a [`Fragment`] (depth,
 //!    colour, `F`; masks and regions are recomputed from the polygon when needed, see
 //!    [`store`]);
-//! 5. **resolve** — per record, front to back: by sub-sample masks ([`resolve`]) or, with
+//! 5. **resolve** — per record not settled, front to back: by sub-sample masks ([`resolve`]) or, with
 //!    [`ResolveMode::Geometry`], exactly by clipping the fragments' kept edges against each
 //!    other ([`geometry`]), with the mask resolve as the bounded fallback.
 //!
