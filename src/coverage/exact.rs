@@ -144,7 +144,7 @@ const MAX_KNOTS: usize = 32;
 
 /// The signed Green's-theorem term of one edge block at pixel centre `center`.
 ///
-/// The polynomial kernels go through copies of [`edge_term_with`] specialised for their
+/// The polynomial kernels go through copies of `edge_term_with` specialised for their
 /// constant filter, knot count and rule length (the same operations in the same order, so the
 /// same bits; the tests hold every copy against the generic one).
 pub fn edge_term(filter: Filter, e: &EdgeBlock, center: DVec2) -> f64 {

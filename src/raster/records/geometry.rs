@@ -283,7 +283,7 @@ impl GeometryScratch {
 /// not taken.
 ///
 /// The commonest such record, a partial fragment over a full one, takes the same weights
-/// without the general path's lists ([`partial_over_full`], equal bit for bit by proptest).
+/// without the general path's lists (`partial_over_full`, equal bit for bit by proptest).
 #[inline]
 pub fn visible_weights<'s>(
     fragments: &[Fragment],
