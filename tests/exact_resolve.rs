@@ -311,7 +311,7 @@ fn a_full_last_fragment_takes_the_rest_of_the_footprint() {
     };
     for f in FILTERS {
         let (fast, plain, geos) = both(&s, &[0, 1, 2], f);
-        assert!(geos[2].planes().is_empty() && !geos[2].is_empty());
+        assert!(geos[2].is_full());
         assert_eq!(fast[..2], plain[..2], "{f}");
         assert_eq!(fast[2], 1.0 - (fast[0] + fast[1]), "{f}");
         assert!(fast[2] > 0.0 && fast[2] < 1.0, "{f}: {}", fast[2]);
@@ -428,7 +428,7 @@ proptest! {
                     };
                     // Bit for bit, except the complement of a full last fragment.
                     let Some(last) = fast.len().checked_sub(1) else { continue };
-                    let complemented = ge[last].planes().is_empty() && !ge[last].is_empty();
+                    let complemented = ge[last].is_full();
                     for (k, (x, y)) in fast.iter().zip(&plain).enumerate() {
                         if k == last && complemented {
                             let bound = f64::from(f32::EPSILON) * fast[..last].iter().map(|w| w.abs()).sum::<f64>() + 1e-12;

@@ -199,6 +199,12 @@ impl FragmentGeometry {
         self.len == MASK_ONLY
     }
 
+    /// True when the polygon covers the whole footprint (no half-plane, neither empty nor
+    /// mask-only).
+    pub fn is_full(&self) -> bool {
+        self.len == 0
+    }
+
     /// True when the polygon does not meet the open footprint.
     pub fn is_empty(&self) -> bool {
         self.len == EMPTY
@@ -309,9 +315,7 @@ pub fn visible_weights<'s>(
     if exact_f
         && let ([f0, f1], [g0, g1]) = (fragments, geometry)
         && !g0.is_mask_only()
-        && g1.planes().is_empty()
-        && !g1.is_empty()
-        && !g1.is_mask_only()
+        && g1.is_full()
     {
         let footprint = footprint_of(filter, center);
         if let Some(w) =
@@ -405,7 +409,7 @@ fn weights_by_clipping<'s>(
         }
         if complement
             && j == n - 1
-            && own.is_empty()
+            && geometry[j].is_full()
             && (0..j).all(|i| {
                 s.relation[j * n + i] == Relation::None
                     && (s.relation[i * n + j] == Relation::Front
@@ -562,8 +566,9 @@ fn partial_over_full(
     let (ij, ji) = relation(bounds(r0), (footprint[0], footprint[2]), g0.depth, g1.depth);
     let w0 = if r0.len() < 3 { 0.0 } else { f64::from(f0) };
     match (ij, ji) {
-        // Nothing of one overlaps the other (or the partial region is empty): both keep F.
-        _ if r0.len() < 3 => Some([w0, f64::from(f1)]),
+        // Nothing of one overlaps the other — always so when the partial region is empty (a
+        // clip leaves none or at least three vertices; empty bounds overlap nothing): both
+        // keep F.
         (Relation::None, Relation::None) => Some([w0, f64::from(f1)]),
         (Relation::Front, Relation::None) => Some([w0, rest_of_footprint(&[w0], filter)]),
         _ => None,
