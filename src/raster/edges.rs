@@ -113,16 +113,44 @@ impl SampleLattice {
 
 /// Smallest `i` in `[0, n]` with `origin + i·step ≥ v`, or `n`; exact for the positions as
 /// computed in floating point (the estimate from `ceil` is corrected by at most a step or two).
+/// The positions grow with `i` (rounding is monotone), so the estimate moves one way only.
 #[inline]
 fn first_at_or_after(v: f64, origin: f64, step: f64, n: u32) -> u32 {
-    let at = |i: u32| origin + i as f64 * step;
     let estimate = ceil_i64((v - origin) / step);
     // NaN (not produced by valid input) lands on 0 and stays there: no comparison holds.
-    let mut i = estimate.clamp(0, i64::from(n)) as u32;
-    while i > 0 && at(i - 1) >= v {
+    let i = estimate.clamp(0, i64::from(n)) as u32;
+    if i > 0 && lattice_at(origin, step, i - 1) >= v {
+        step_down(v, origin, step, i - 1)
+    } else if i < n && lattice_at(origin, step, i) < v {
+        step_up(v, origin, step, n, i + 1)
+    } else {
+        i
+    }
+}
+
+/// The position `origin + i·step` of lattice index `i`.
+#[inline(always)]
+fn lattice_at(origin: f64, step: f64, i: u32) -> f64 {
+    origin + i as f64 * step
+}
+
+/// [`first_at_or_after`] below an estimate `i` at or after `v`. Out of line: the search loops
+/// rarely run a step, and inlined the compiler vectorizes them sixteen steps at a time, which
+/// cost the edge walk a quarter of its instructions.
+#[cold]
+#[inline(never)]
+fn step_down(v: f64, origin: f64, step: f64, mut i: u32) -> u32 {
+    while i > 0 && lattice_at(origin, step, i - 1) >= v {
         i -= 1;
     }
-    while i < n && at(i) < v {
+    i
+}
+
+/// [`first_at_or_after`] above an estimate `i − 1` before `v` (see [`step_down`]).
+#[cold]
+#[inline(never)]
+fn step_up(v: f64, origin: f64, step: f64, n: u32, mut i: u32) -> u32 {
+    while i < n && lattice_at(origin, step, i) < v {
         i += 1;
     }
     i
@@ -372,6 +400,32 @@ mod tests {
         assert_eq!(first_at_or_after(-5.0, 0.5, 1.0, 8), 0);
         assert_eq!(first_at_or_after(100.0, 0.5, 1.0, 8), 8);
         assert_eq!(first_at_or_after(f64::NAN, 0.5, 1.0, 8), 0);
+    }
+
+    proptest::proptest! {
+        /// The index search is the plain scan for the first computed position at or after
+        /// `v`, wherever the estimate lands: steps from sub-sample lattices to whole pixels,
+        /// values far outside the lattice, and far origins whose positions round together
+        /// (where the estimate is off by many steps).
+        #[test]
+        fn index_search_equals_the_plain_scan(
+            origin in -8.0f64..8.0,
+            far in proptest::bool::ANY,
+            log_step in -6.0f64..0.6,
+            n in 0u32..300,
+            t in -0.2f64..1.2,
+            nudge in -2i64..=2,
+        ) {
+            let (origin, step) = (if far { origin * 1e12 } else { origin }, 10f64.powf(log_step));
+            // Near a position, a few ulps either side of it, or anywhere.
+            let at = |i: u32| origin + i as f64 * step;
+            let near = at((t.clamp(0.0, 1.0) * n as f64) as u32);
+            let v = (0..nudge.abs()).fold(near, |v, _| if nudge > 0 { v.next_up() } else { v.next_down() });
+            for v in [v, origin + t * n as f64 * step] {
+                let plain = (0..n).find(|&i| at(i) >= v).unwrap_or(n);
+                proptest::prop_assert_eq!(first_at_or_after(v, origin, step, n), plain);
+            }
+        }
     }
 
     #[test]
