@@ -189,9 +189,18 @@ impl Filter {
         if u >= self.radius() {
             return 0.0;
         }
-        match self.pieces() {
-            Some(pieces) => pieces.iter().find(|p| u <= p.hi).map_or(0.0, |p| p.eval(u)),
-            None => gaussian::eval(u),
+        match (self, self.pieces()) {
+            // The box piece's `((0·u + 0)·u + 0)·u + 1` is 1 for any finite `u ≥ 0`, so this
+            // is the piecewise evaluation bit for bit (NaN finds no piece: 0).
+            (Filter::Box, _) => {
+                if u <= BOX_PIECES[0].hi {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            (_, Some(pieces)) => pieces.iter().find(|p| u <= p.hi).map_or(0.0, |p| p.eval(u)),
+            (_, None) => gaussian::eval(u),
         }
     }
 
@@ -206,7 +215,20 @@ impl Filter {
             return 1.0;
         }
         let u = t.abs();
-        let half = match self.pieces() {
+        let half = match self {
+            // The box piece's antiderivative `(((0·x + 0)·x + 0)·x + 1)·x` is `x` for any
+            // finite `x ≥ 0`, and `0.0 + (x - 0)` is `x`: so `∫_0^u h` by the pieces is
+            // `u.min(½)` bit for bit, at `u = 0` and for NaN (`u.min(½) = ½`) too.
+            Filter::Box => u.min(BOX_PIECES[0].hi),
+            _ => self.integral_from_zero(u),
+        };
+        if t >= 0.0 { 0.5 + half } else { 0.5 - half }
+    }
+
+    /// `∫_0^u h` for `u ≥ 0` (or NaN), piece by piece.
+    #[inline]
+    fn integral_from_zero(self, u: f64) -> f64 {
+        match self.pieces() {
             Some(pieces) => {
                 let mut acc = 0.0;
                 for p in pieces {
@@ -218,8 +240,7 @@ impl Filter {
                 acc
             }
             None => gaussian::integral_from_zero(u),
-        };
-        if t >= 0.0 { 0.5 + half } else { 0.5 - half }
+        }
     }
 
     /// The first moment `M(t) = ∫_{-r}^{t} u·h(u) du`: `M(±r) = 0` for these symmetric
@@ -379,6 +400,57 @@ mod tests {
                     f.first_moment(t)
                 );
             }
+        }
+    }
+
+    /// The box's `h` and `∫_0^u h` by the pieces, as [`Filter::eval`] and
+    /// [`Filter::partial_sum`] computed them before their box shortcuts.
+    fn box_by_pieces(u: f64) -> (f64, f64) {
+        let h = BOX_PIECES
+            .iter()
+            .find(|p| u <= p.hi)
+            .map_or(0.0, |p| p.eval(u));
+        (h, Filter::Box.integral_from_zero(u))
+    }
+
+    fn assert_box_shortcuts_exact(t: f64) {
+        let u = t.abs();
+        let (h, half) = box_by_pieces(u);
+        if u < Filter::Box.radius() || u.is_nan() {
+            assert_eq!(Filter::Box.eval(t).to_bits(), h.to_bits(), "h({t})");
+        }
+        let want = if t >= 0.0 { 0.5 + half } else { 0.5 - half };
+        if t > -0.5 && t < 0.5 || t.is_nan() {
+            assert_eq!(
+                Filter::Box.partial_sum(t).to_bits(),
+                want.to_bits(),
+                "S({t})"
+            );
+        }
+    }
+
+    #[test]
+    fn box_shortcuts_equal_the_pieces_at_special_values() {
+        let below_half = f64::from_bits(0.5f64.to_bits() - 1);
+        for t in [
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE,
+            5e-324,
+            below_half,
+            0.25,
+            f64::NAN,
+        ] {
+            assert_box_shortcuts_exact(t);
+            assert_box_shortcuts_exact(-t);
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn box_shortcuts_equal_the_pieces(t in -0.6f64..0.6, k in 0i32..1100) {
+            assert_box_shortcuts_exact(t);
+            assert_box_shortcuts_exact(t * 2f64.powi(-k));
         }
     }
 
