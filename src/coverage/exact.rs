@@ -103,18 +103,30 @@ fn legendre(n: usize, x: f64) -> (f64, f64) {
 
 /// Per filter (in [`Filter::ALL`] order): the cut points and the rule.
 struct Plan {
+    /// Ascending, `±r` included.
     knots: Vec<f64>,
+    /// The knots strictly inside `(-r, r)`, ascending.
+    inner: Vec<f64>,
     rule: Rule,
+}
+
+impl Plan {
+    fn new(filter: Filter, knots: Vec<f64>, rule: Rule) -> Plan {
+        let r = filter.radius();
+        let inner = knots
+            .iter()
+            .copied()
+            .filter(|&k| k != -r && k != r)
+            .collect();
+        Plan { knots, inner, rule }
+    }
 }
 
 static PLANS: LazyLock<Vec<Plan>> = LazyLock::new(|| {
     Filter::ALL
         .iter()
         .map(|&f| match f.polynomial_degree() {
-            Some(d) => Plan {
-                knots: f.knots(),
-                rule: Rule::gauss_legendre(d as usize + 1),
-            },
+            Some(d) => Plan::new(f, f.knots(), Rule::gauss_legendre(d as usize + 1)),
             None => {
                 let r = f.radius();
                 let steps = (2.0 * r / GAUSSIAN_STEP).round() as usize;
@@ -123,10 +135,7 @@ static PLANS: LazyLock<Vec<Plan>> = LazyLock::new(|| {
                 knots.extend(f.knots());
                 knots.sort_by(f64::total_cmp);
                 knots.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
-                Plan {
-                    knots,
-                    rule: Rule::gauss_legendre(GAUSSIAN_POINTS),
-                }
+                Plan::new(f, knots, Rule::gauss_legendre(GAUSSIAN_POINTS))
             }
         })
         .collect()
@@ -137,103 +146,125 @@ fn plan(filter: Filter) -> &'static Plan {
     &PLANS[i]
 }
 
-/// Most cut points on one edge: two ends and two per knot.
-const MAX_CUTS: usize = 2 + 2 * MAX_KNOTS;
 /// Most knots (cut points of `h`) a plan may have; the Gaussian plan has 3.
 const MAX_KNOTS: usize = 32;
+/// Most cut points on one edge: two ends, a crossing of `y - cy` per inner knot and of
+/// `x - cx` per knot.
+const MAX_CUTS: usize = 2 + 2 * MAX_KNOTS;
 
 /// The signed Green's-theorem term of one edge block at pixel centre `center`.
 ///
 /// The polynomial kernels go through copies of `edge_term_with` specialised for their
-/// constant filter, knot count and rule length (the same operations in the same order, so the
+/// constant filter, knot counts and rule length (the same operations in the same order, so the
 /// same bits; the tests hold every copy against the generic one).
 pub fn edge_term(filter: Filter, e: &EdgeBlock, center: DVec2) -> f64 {
-    let p = plan(filter);
     match filter {
-        Filter::Box => edge_term_fixed::<2, 1, 6>(Filter::Box, p, e, center),
-        Filter::Tent1 => edge_term_fixed::<3, 2, 8>(Filter::Tent1, p, e, center),
-        Filter::Tent2 => edge_term_fixed::<3, 2, 8>(Filter::Tent2, p, e, center),
-        Filter::Mitchell => edge_term_fixed::<5, 4, 12>(Filter::Mitchell, p, e, center),
-        Filter::Gaussian => edge_term_with::<MAX_CUTS>(filter, &p.knots, &p.rule.0, e, center),
+        Filter::Box => edge_term_fixed::<2, 0, 1, 4>(Filter::Box, e, center),
+        Filter::Tent1 => edge_term_fixed::<3, 1, 2, 6>(Filter::Tent1, e, center),
+        Filter::Tent2 => edge_term_fixed::<3, 1, 2, 6>(Filter::Tent2, e, center),
+        Filter::Mitchell => edge_term_fixed::<5, 3, 4, 10>(Filter::Mitchell, e, center),
+        Filter::Gaussian => {
+            let p = plan(filter);
+            edge_term_with::<MAX_KNOTS, MAX_CUTS>(filter, &p.knots, &p.inner, &p.rule.0, e, center)
+        }
     }
 }
 
-/// [`edge_term_with`] for a plan of `K` knots and an `R`-point rule, with room for the
-/// `C = 2 + 2K` cuts they can make, inlined with the constant `filter` (the generic copy when
-/// the plan has other sizes).
+/// [`edge_term_with`] for a plan of `K` knots, `I` of them inner, and an `R`-point rule,
+/// with room for the `C = 2 + K + I` cuts they can make, inlined with the constant `filter`
+/// (the generic copy when the plan has other sizes). The plan is looked up only for edges
+/// that no closed form covers.
 #[inline(always)]
-fn edge_term_fixed<const K: usize, const R: usize, const C: usize>(
+fn edge_term_fixed<const K: usize, const I: usize, const R: usize, const C: usize>(
     filter: Filter,
-    p: &Plan,
     e: &EdgeBlock,
     c: DVec2,
 ) -> f64 {
+    let (top, bot) = match closed_form(filter, e, c) {
+        Ok(term) => return term,
+        Err(ends) => ends,
+    };
+    let p = plan(filter);
     match (
         <&[f64; K]>::try_from(p.knots.as_slice()),
+        <&[f64; I]>::try_from(p.inner.as_slice()),
         <&[(f64, f64); R]>::try_from(p.rule.0.as_slice()),
     ) {
-        (Ok(knots), Ok(rule)) if C == 2 + 2 * K => edge_term_with::<C>(filter, knots, rule, e, c),
-        _ => edge_term_with::<MAX_CUTS>(filter, &p.knots, &p.rule.0, e, c),
+        (Ok(knots), Ok(inner), Ok(rule)) if C == 2 + K + I => {
+            crossing_term::<K, C>(filter, (knots, inner, rule), e, top, bot)
+        }
+        _ => crossing_term::<MAX_KNOTS, MAX_CUTS>(
+            filter,
+            (&p.knots, &p.inner, &p.rule.0),
+            e,
+            top,
+            bot,
+        ),
     }
 }
 
-/// The edge term with room for `C` cuts (ends and knot crossings; more are dropped).
+/// The edge term for ascending `knots` (`±r` included), their `inner` ones and `rule`, with
+/// room for `K` knots and `C` cuts.
 #[inline(always)]
-fn edge_term_with<const C: usize>(
+fn edge_term_with<const K: usize, const C: usize>(
     filter: Filter,
     knots: &[f64],
+    inner: &[f64],
     rule: &[(f64, f64)],
     e: &EdgeBlock,
     c: DVec2,
 ) -> f64 {
+    match closed_form(filter, e, c) {
+        Ok(term) => term,
+        Err((top, bot)) => crossing_term::<K, C>(filter, (knots, inner, rule), e, top, bot),
+    }
+}
+
+/// The edge term where a closed form gives it: the edge misses the footprint's rows or lies
+/// wholly left of it (0), wholly right of it (`S = 1`) or is vertical. Otherwise the edge's
+/// ends relative to the centre `c`, `(top, bottom)`.
+#[inline(always)]
+fn closed_form(filter: Filter, e: &EdgeBlock, c: DVec2) -> Result<f64, (DVec2, DVec2)> {
     let r = filter.radius();
     let top = e.top - c;
     let bot = e.bottom - c;
     if bot.y <= -r || top.y >= r {
-        return 0.0;
+        return Ok(0.0);
     }
     let (xmin, xmax) = (top.x.min(bot.x), top.x.max(bot.x));
     if xmax <= -r {
-        return 0.0;
+        return Ok(0.0);
     }
     let s = |t: f64| filter.partial_sum(t);
     if xmin >= r {
-        return e.sign() * (s(bot.y) - s(top.y));
+        return Ok(e.sign() * (s(bot.y) - s(top.y)));
     }
     if top.x == bot.x {
-        return e.sign() * s(top.x) * (s(bot.y) - s(top.y));
+        return Ok(e.sign() * s(top.x) * (s(bot.y) - s(top.y)));
     }
+    Err((top, bot))
+}
+
+/// The edge term of an edge crossing the footprint, with ends `top` and `bot` relative to the
+/// centre: its parameter range cut where `y - cy` or `x - cx` crosses a knot, each piece by
+/// the closed form or the Gauss rule.
+#[inline(always)]
+fn crossing_term<const K: usize, const C: usize>(
+    filter: Filter,
+    (knots, inner, rule): (&[f64], &[f64], &[(f64, f64)]),
+    e: &EdgeBlock,
+    top: DVec2,
+    bot: DVec2,
+) -> f64 {
+    assert!(knots.len() <= K && 2 + knots.len() + inner.len() <= C);
+    let r = filter.radius();
+    let s = |t: f64| filter.partial_sum(t);
     let d = bot - top;
     let t_lo = ((-r - top.y) / d.y).max(0.0);
     let t_hi = ((r - top.y) / d.y).min(1.0);
     let mut cuts = [0.0f64; C];
-    cuts[0] = t_lo;
-    cuts[1] = t_hi;
-    let mut n = 2;
-    let mut cut = |t: f64| {
-        if t > t_lo && t < t_hi && n < C {
-            cuts[n] = t;
-            n += 1;
-        }
-    };
-    for &k in knots {
-        // At `y = ±r` the parameter is `t_lo` or `t_hi` before clamping: never strictly
-        // between them, so not computed.
-        if k != -r && k != r {
-            cut((k - top.y) / d.y);
-        }
-        cut((k - top.x) / d.x);
-    }
-    let cuts = &mut cuts[..n];
-    // At most a few cuts: an insertion sort, inlined (the order is the same as any sort's:
-    // `total_cmp` is a total order on the bits).
-    for i in 1..cuts.len() {
-        let mut j = i;
-        while j > 0 && cuts[j - 1].total_cmp(&cuts[j]).is_gt() {
-            cuts.swap(j - 1, j);
-            j -= 1;
-        }
-    }
+    let n = ascending_cuts::<K>(&mut cuts, (t_lo, t_hi), knots, inner, top, d);
+    let cuts = &cuts[..n];
     let mut acc = 0.0;
     for w in cuts.windows(2) {
         let (ta, tb) = (w[0], w[1]);
@@ -257,6 +288,65 @@ fn edge_term_with<const C: usize>(
         acc += q * len * d.y;
     }
     e.sign() * acc
+}
+
+/// Writes to `cuts`, ascending, the edge parameters `t_lo`, then those strictly between
+/// `t_lo` and `t_hi` where `y - cy` crosses an inner knot or `x - cx` crosses a knot, then
+/// `t_hi`; returns their count. `top` is the edge's upper end relative to the centre and `d`
+/// its extent (`d.y > 0`, `d.x ≠ 0`).
+///
+/// The `y` crossings ascend with the knot (`d.y > 0`) and the `x` crossings ascend or descend
+/// with it (by the sign of `d.x`; rounding is monotone), so the two runs are merged instead of
+/// sorted. Every cut between the ends is positive and not NaN (it exceeds `t_lo ≥ 0`), so
+/// equal cuts have equal bits and the merge gives what any sort gives, bit for bit.
+#[inline(always)]
+fn ascending_cuts<const K: usize>(
+    cuts: &mut [f64],
+    (t_lo, t_hi): (f64, f64),
+    knots: &[f64],
+    inner: &[f64],
+    top: DVec2,
+    d: DVec2,
+) -> usize {
+    let inside = |t: f64| t > t_lo && t < t_hi;
+    cuts[0] = t_lo;
+    let mut ny = 1;
+    // At `y = ±r` the parameter is `t_lo` or `t_hi` before clamping: never strictly between
+    // them, so only the inner knots are tried.
+    for &k in inner {
+        let t = (k - top.y) / d.y;
+        if inside(t) {
+            cuts[ny] = t;
+            ny += 1;
+        }
+    }
+    let mut xs = [0.0f64; K];
+    let mut nx = 0;
+    for i in 0..knots.len() {
+        let k = if d.x > 0.0 {
+            knots[i]
+        } else {
+            knots[knots.len() - 1 - i]
+        };
+        let t = (k - top.x) / d.x;
+        if inside(t) {
+            xs[nx] = t;
+            nx += 1;
+        }
+    }
+    // Merge `xs` into `cuts[1..ny]` from the back; what is left of the `y` run is in place.
+    let (mut i, mut j) = (ny, nx);
+    while j > 0 {
+        if i > 1 && cuts[i - 1] > xs[j - 1] {
+            cuts[i + j - 1] = cuts[i - 1];
+            i -= 1;
+        } else {
+            cuts[i + j - 1] = xs[j - 1];
+            j -= 1;
+        }
+    }
+    cuts[ny + nx] = t_hi;
+    ny + nx + 1
 }
 
 #[cfg(test)]
@@ -298,7 +388,9 @@ mod tests {
                 continue;
             };
             let got = edge_term(f, &e, DVec2::ZERO);
-            let want = edge_term_with::<MAX_CUTS>(f, &fine_knots, &fine.0, &e, DVec2::ZERO);
+            let (knots, inner) = (&fine_knots[..], &fine_knots[1..24]);
+            let want =
+                edge_term_with::<MAX_KNOTS, MAX_CUTS>(f, knots, inner, &fine.0, &e, DVec2::ZERO);
             worst = worst.max((got - want).abs());
         }
         println!("gaussian edge term, {GAUSSIAN_POINTS}-point rule vs 24-point: {worst:.2e}");
@@ -308,11 +400,14 @@ mod tests {
     #[test]
     fn specialised_edge_terms_equal_the_generic_one_bit_for_bit() {
         // The plans have the sizes `edge_term` specialises for, so its fast copies are used.
-        let sizes = |f: Filter| (plan(f).knots.len(), plan(f).rule.0.len());
-        assert_eq!(sizes(Filter::Box), (2, 1));
-        assert_eq!(sizes(Filter::Tent1), (3, 2));
-        assert_eq!(sizes(Filter::Tent2), (3, 2));
-        assert_eq!(sizes(Filter::Mitchell), (5, 4));
+        let sizes = |f: Filter| {
+            let p = plan(f);
+            (p.knots.len(), p.inner.len(), p.rule.0.len())
+        };
+        assert_eq!(sizes(Filter::Box), (2, 0, 1));
+        assert_eq!(sizes(Filter::Tent1), (3, 1, 2));
+        assert_eq!(sizes(Filter::Tent2), (3, 1, 2));
+        assert_eq!(sizes(Filter::Mitchell), (5, 3, 4));
         let mut rng = crate::rng::SplitMix64(11);
         let mut coord = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64 * 6.0 - 3.0;
         for _ in 0..20_000 {
@@ -323,12 +418,121 @@ mod tests {
             };
             for f in Filter::ALL {
                 let p = plan(f);
-                let generic = edge_term_with::<MAX_CUTS>(f, &p.knots, &p.rule.0, &e, c);
+                let generic =
+                    edge_term_with::<MAX_KNOTS, MAX_CUTS>(f, &p.knots, &p.inner, &p.rule.0, &e, c);
                 assert_eq!(
                     edge_term(f, &e, c).to_bits(),
                     generic.to_bits(),
                     "{f}: {a} {b}"
                 );
+            }
+        }
+    }
+
+    /// The edge term as first written: every cut collected, then sorted.
+    fn sorted_edge_term(filter: Filter, e: &EdgeBlock, c: DVec2) -> f64 {
+        let (knots, rule) = (&plan(filter).knots, &plan(filter).rule.0);
+        let r = filter.radius();
+        let top = e.top - c;
+        let bot = e.bottom - c;
+        if bot.y <= -r || top.y >= r {
+            return 0.0;
+        }
+        let (xmin, xmax) = (top.x.min(bot.x), top.x.max(bot.x));
+        if xmax <= -r {
+            return 0.0;
+        }
+        let s = |t: f64| filter.partial_sum(t);
+        if xmin >= r {
+            return e.sign() * (s(bot.y) - s(top.y));
+        }
+        if top.x == bot.x {
+            return e.sign() * s(top.x) * (s(bot.y) - s(top.y));
+        }
+        let d = bot - top;
+        let t_lo = ((-r - top.y) / d.y).max(0.0);
+        let t_hi = ((r - top.y) / d.y).min(1.0);
+        let mut cuts = vec![t_lo, t_hi];
+        let mut cut = |t: f64| {
+            if t > t_lo && t < t_hi {
+                cuts.push(t);
+            }
+        };
+        for &k in knots {
+            if k != -r && k != r {
+                cut((k - top.y) / d.y);
+            }
+            cut((k - top.x) / d.x);
+        }
+        cuts.sort_by(f64::total_cmp);
+        let mut acc = 0.0;
+        for w in cuts.windows(2) {
+            let (ta, tb) = (w[0], w[1]);
+            if tb <= ta {
+                continue;
+            }
+            let xm = top.x + 0.5 * (ta + tb) * d.x;
+            if xm <= -r {
+                continue;
+            }
+            if xm >= r {
+                acc += s(top.y + tb * d.y) - s(top.y + ta * d.y);
+                continue;
+            }
+            let len = tb - ta;
+            let mut q = 0.0;
+            for &(node, weight) in rule {
+                let t = ta + node * len;
+                q += weight * s(top.x + t * d.x) * filter.eval(top.y + t * d.y);
+            }
+            acc += q * len * d.y;
+        }
+        e.sign() * acc
+    }
+
+    /// Coordinates: near the footprints, on knots, far away.
+    fn coordinate() -> impl proptest::strategy::Strategy<Value = f64> {
+        proptest::prop_oneof![
+            -3.0f64..3.0,
+            proptest::sample::select(vec![-2.0, -1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5, 2.0]),
+            -1e12f64..1e12,
+            -1e308f64..1e308,
+        ]
+    }
+
+    /// Offsets of an edge's second end: none (vertical or horizontal), tiny, ordinary, huge.
+    fn offset() -> impl proptest::strategy::Strategy<Value = f64> {
+        proptest::prop_oneof![
+            proptest::strategy::Just(0.0),
+            -1e-300f64..1e-300,
+            -1e-9f64..1e-9,
+            -3.0f64..3.0,
+            -1e12f64..1e12,
+        ]
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config::with_cases(20_000))]
+        #[test]
+        fn merged_cuts_equal_sorted_cuts_bit_for_bit(
+            (ax, ay) in (coordinate(), coordinate()),
+            (bx, by) in (coordinate(), coordinate()),
+            (ox, oy) in (offset(), offset()),
+            near in proptest::bool::ANY,
+            centre in proptest::prop_oneof![
+                proptest::strategy::Just((0.0, 0.0)),
+                (-0.5f64..0.5, -0.5f64..0.5),
+                (-1e308f64..1e308, -1e308f64..1e308),
+            ],
+        ) {
+            let a = DVec2::new(ax, ay);
+            let b = if near { a + DVec2::new(ox, oy) } else { DVec2::new(bx, by) };
+            let c = DVec2::from(centre);
+            if let Some(e) = EdgeBlock::new(a, b) {
+                for f in Filter::ALL {
+                    let want = sorted_edge_term(f, &e, c).to_bits();
+                    proptest::prop_assert_eq!(edge_term(f, &e, c).to_bits(), want, "{}", f);
+                }
             }
         }
     }
