@@ -103,10 +103,11 @@ pub fn edge_planes(points: &[DVec2]) -> Vec<HalfPlane> {
 
 /// The geometry a fragment keeps: its depth plane and the half-planes of its polygon's edges
 /// that meet the footprint.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub struct FragmentGeometry {
     /// Depth `z = a·x + b·y + c`, absolute pixel coordinates.
     pub depth: Plane,
+    /// The kept half-planes in `..len`; entries past them are left over from earlier use.
     planes: [HalfPlane; MAX_PLANES],
     len: u8,
 }
@@ -160,12 +161,8 @@ impl FragmentGeometry {
         }
         let n = points.len();
         for (i, h) in planes.iter().enumerate() {
-            let (mut below, mut above) = (false, false);
-            for c in corners(lo, hi) {
-                let e = h.eval(c);
-                below |= e < 0.0;
-                above |= e > 0.0;
-            }
+            let (least, greatest) = extremes_over_box(h, lo, hi);
+            let (below, above) = (least < 0.0, greatest > 0.0);
             if !below {
                 self.len = EMPTY;
                 return;
@@ -190,7 +187,6 @@ impl FragmentGeometry {
     /// Makes this a fragment covering the whole footprint (no half-planes).
     pub fn set_full(&mut self, depth: Plane) {
         self.depth = depth;
-        self.planes = [NO_PLANE; MAX_PLANES];
         self.len = 0;
     }
 
@@ -471,6 +467,18 @@ fn corners(lo: DVec2, hi: DVec2) -> [DVec2; 4] {
     [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)]
 }
 
+/// The least and the greatest of `h.eval` at the corners of the box `[lo, hi]`, each
+/// evaluated only at its corner: `eval` rounds monotonically in each coordinate (for a fixed
+/// sign of the normal's component), so the corner the normal points away from gives the
+/// least value of the four exactly, and the opposite corner the greatest.
+#[inline]
+fn extremes_over_box(h: &HalfPlane, lo: DVec2, hi: DVec2) -> (f64, f64) {
+    let pick = |n: f64, lo: f64, hi: f64| if n >= 0.0 { (lo, hi) } else { (hi, lo) };
+    let (x0, x1) = pick(h.normal.x, lo.x, hi.x);
+    let (y0, y1) = pick(h.normal.y, lo.y, hi.y);
+    (h.eval(DVec2::new(x0, y0)), h.eval(DVec2::new(x1, y1)))
+}
+
 /// The footprint `Φ` of `filter` at `center`, as a polygon.
 #[inline]
 fn footprint_of(filter: Filter, center: DVec2) -> [DVec2; 4] {
@@ -509,17 +517,12 @@ fn relation(bi: (DVec2, DVec2), bj: (DVec2, DVec2), zi: Plane, zj: Plane) -> (Re
     if lo.x >= hi.x || lo.y >= hi.y {
         return (Relation::None, Relation::None);
     }
-    let d = Plane {
-        a: zi.a - zj.a,
-        b: zi.b - zj.b,
-        c: zi.c - zj.c,
+    // z_i − z_j as a half-plane (`eval` is `Plane::at` bit for bit: `x − (−c)` is `x + c`).
+    let h = HalfPlane {
+        normal: DVec2::new(zi.a - zj.a, zi.b - zj.b),
+        offset: -(zi.c - zj.c),
     };
-    let (mut dmin, mut dmax) = (f64::INFINITY, f64::NEG_INFINITY);
-    for p in corners(lo, hi) {
-        let v = d.at(p.x, p.y);
-        dmin = dmin.min(v);
-        dmax = dmax.max(v);
-    }
+    let (dmin, dmax) = extremes_over_box(&h, lo, hi);
     if dmax <= DEPTH_EPSILON && dmin >= -DEPTH_EPSILON {
         // Equal depth: the first in the record's order is in front.
         (Relation::Front, Relation::None)
@@ -528,10 +531,6 @@ fn relation(bi: (DVec2, DVec2), bj: (DVec2, DVec2), zi: Plane, zj: Plane) -> (Re
     } else if dmin >= 0.0 {
         (Relation::None, Relation::Front)
     } else {
-        let h = HalfPlane {
-            normal: DVec2::new(d.a, d.b),
-            offset: -d.c,
-        };
         (Relation::Split(h), Relation::Split(h.flipped()))
     }
 }
@@ -690,6 +689,25 @@ mod tests {
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(256))]
+
+        /// The two corners `extremes_over_box` evaluates give the least and the greatest of
+        /// the four corners' values (normals with zero components included).
+        #[test]
+        fn extremes_over_box_are_the_corners_extremes(
+            nx in prop_oneof![Just(0.0f64), -3.0f64..3.0],
+            ny in prop_oneof![Just(0.0f64), -3.0f64..3.0],
+            offset in -5000.0f64..5000.0,
+            lo in (-4096.0f64..4096.0, -4096.0f64..4096.0),
+            size in (0.0f64..4.0, 0.0f64..4.0),
+        ) {
+            let h = HalfPlane { normal: DVec2::new(nx, ny), offset };
+            let lo = DVec2::new(lo.0, lo.1);
+            let hi = lo + DVec2::new(size.0, size.1);
+            let values = corners(lo, hi).map(|c| h.eval(c));
+            let least = values.iter().copied().fold(f64::INFINITY, f64::min);
+            let greatest = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            prop_assert_eq!(extremes_over_box(&h, lo, hi), (least, greatest));
+        }
 
         /// The fast path of a partial fragment over a full one gives the general path's
         /// weights, complement included, bit for bit — or declines.
