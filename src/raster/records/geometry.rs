@@ -586,7 +586,8 @@ fn subtract(
 ) -> bool {
     let mut rest = piece;
     let mut cut = false;
-    for h in planes {
+    let mut planes = planes.peekable();
+    while let Some(h) = planes.next() {
         if own.contains(&h) {
             continue; // the piece lies inside h already
         }
@@ -615,9 +616,12 @@ fn subtract(
         } else {
             s.spare.push(part);
         }
+        cut = true;
+        if planes.peek().is_none() {
+            break; // the part inside h is inside the whole region: no need to cut it
+        }
         clip::clip_into(&rest, h, &mut s.tmp);
         std::mem::swap(&mut rest, &mut s.tmp);
-        cut = true;
         if rest.is_empty() {
             s.spare.push(rest);
             return false;
