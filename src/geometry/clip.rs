@@ -114,22 +114,18 @@ pub fn clip_to_half_plane(poly: &[DVec2], h: HalfPlane) -> Vec<DVec2> {
     out
 }
 
-/// [`clip_to_half_plane`] writing into `out` (cleared first); each vertex is evaluated once.
+/// [`clip_to_half_plane`] writing into `out` (cleared first).
 pub fn clip_into(poly: &[DVec2], h: HalfPlane, out: &mut Vec<DVec2>) {
     out.clear();
     let n = poly.len();
     if n == 0 {
         return;
     }
-    let d0 = h.eval(poly[0]);
-    let mut dp = d0;
     for i in 0..n {
         let p = poly[i];
-        let (q, dq) = if i + 1 < n {
-            (poly[i + 1], h.eval(poly[i + 1]))
-        } else {
-            (poly[0], d0)
-        };
+        let q = poly[(i + 1) % n];
+        let dp = h.eval(p);
+        let dq = h.eval(q);
         if dp <= 0.0 {
             out.push(p);
         }
@@ -137,7 +133,6 @@ pub fn clip_into(poly: &[DVec2], h: HalfPlane, out: &mut Vec<DVec2>) {
             let t = dp / (dp - dq);
             out.push(p + (q - p) * t);
         }
-        dp = dq;
     }
     if out.len() < 3 {
         out.clear();
