@@ -8,7 +8,7 @@ use glam::{DVec2, Vec3};
 use prefilter::coverage::tiler::FilterTiler;
 use prefilter::coverage::{Coverage, CoverageMode, MaskCoverage};
 use prefilter::filter::Filter;
-use prefilter::geometry::ScreenScene;
+use prefilter::geometry::{ScreenScene, clip};
 use prefilter::imaging::LinearImage;
 use prefilter::metrics::{energy, footprint_inside, seam_deviation};
 use proptest::prelude::*;
@@ -116,7 +116,7 @@ fn interior_of_hull(scene: &ScreenScene, radius: f64) -> prefilter::metrics::Pix
         }
         hull.pop();
     }
-    if prefilter::geometry::clip::signed_area(&hull) < 0.0 {
+    if clip::signed_area(&hull) < 0.0 {
         hull.reverse();
     }
     footprint_inside(scene.width, scene.height, &hull, radius)
@@ -340,10 +340,11 @@ proptest! {
         let filter = [Filter::Box, Filter::Tent2, Filter::Mitchell][filter];
         let masks = MaskCoverage::new(filter, [64, 256][bits]).unwrap();
         let poly = convex_polygon(center, radii, &angles);
-        prop_assume!(poly.len() >= 3 && prefilter::geometry::clip::signed_area(&poly) > 1e-9);
-        // The polygon meets the 24 × 24 image (centre and radii can put it outside).
-        prop_assume!(poly.iter().any(|p| p.x > 0.0) && poly.iter().any(|p| p.x < 24.0));
-        prop_assume!(poly.iter().any(|p| p.y > 0.0) && poly.iter().any(|p| p.y < 24.0));
+        prop_assume!(poly.len() >= 3 && clip::signed_area(&poly) > 1e-9);
+        // The polygon meets the 24 × 24 image (centre and radii can put it outside; a box
+        // meeting the image is not enough: a triangle can pass by its corner).
+        let inside = clip::intersect(&poly, &clip::rect(0.0, 0.0, 24.0, 24.0));
+        prop_assume!(inside.len() >= 3 && clip::signed_area(&inside) > 1e-9);
         let mut tiler = FilterTiler::new();
         let (mut row_mask, mut whole) = (vec![0u64; masks.words()], vec![0u64; masks.words()]);
         let mut checked = 0;
@@ -370,7 +371,7 @@ proptest! {
     ) {
         let r = [Filter::Box, Filter::Tent2, Filter::Mitchell][filter].radius();
         let poly = convex_polygon(center, radii, &angles);
-        prop_assume!(poly.len() >= 3 && prefilter::geometry::clip::signed_area(&poly) > 1e-9);
+        prop_assume!(poly.len() >= 3 && clip::signed_area(&poly) > 1e-9);
         let rows = band.0..(band.0 + band.1).min(32);
         let describe = |row: prefilter::coverage::tiler::Row<'_>| {
             let edges: Vec<_> = row.edges().map(|e| (e.top, e.bottom)).collect();
