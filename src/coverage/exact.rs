@@ -258,13 +258,27 @@ fn crossing_term<const K: usize, const C: usize>(
 ) -> f64 {
     assert!(knots.len() <= K && 2 + knots.len() + inner.len() <= C);
     let r = filter.radius();
-    let s = |t: f64| filter.partial_sum(t);
     let d = bot - top;
     let t_lo = ((-r - top.y) / d.y).max(0.0);
     let t_hi = ((r - top.y) / d.y).min(1.0);
     let mut cuts = [0.0f64; C];
     let n = ascending_cuts::<K>(&mut cuts, (t_lo, t_hi), knots, inner, top, d);
-    let cuts = &cuts[..n];
+    e.sign() * integral_between_cuts(filter, rule, &cuts[..n], top, d)
+}
+
+/// `∫ S(x − cx)·h(y − cy) dy` along the edge from `top` (relative to the centre) by `d`,
+/// piece by piece between the ascending parameters `cuts`: nothing left of the footprint,
+/// the closed form right of it, else the Gauss `rule`.
+#[inline(always)]
+fn integral_between_cuts(
+    filter: Filter,
+    rule: &[(f64, f64)],
+    cuts: &[f64],
+    top: DVec2,
+    d: DVec2,
+) -> f64 {
+    let r = filter.radius();
+    let s = |t: f64| filter.partial_sum(t);
     let mut acc = 0.0;
     for w in cuts.windows(2) {
         let (ta, tb) = (w[0], w[1]);
@@ -287,7 +301,7 @@ fn crossing_term<const K: usize, const C: usize>(
         }
         acc += q * len * d.y;
     }
-    e.sign() * acc
+    acc
 }
 
 /// Writes to `cuts`, ascending, the edge parameters `t_lo`, then those strictly between
@@ -429,7 +443,8 @@ mod tests {
         }
     }
 
-    /// The edge term as first written: every cut collected, then sorted.
+    /// The edge term as first written: every cut collected, then sorted (the integration
+    /// between the cuts is shared).
     fn sorted_edge_term(filter: Filter, e: &EdgeBlock, c: DVec2) -> f64 {
         let (knots, rule) = (&plan(filter).knots, &plan(filter).rule.0);
         let r = filter.radius();
@@ -465,29 +480,7 @@ mod tests {
             cut((k - top.x) / d.x);
         }
         cuts.sort_by(f64::total_cmp);
-        let mut acc = 0.0;
-        for w in cuts.windows(2) {
-            let (ta, tb) = (w[0], w[1]);
-            if tb <= ta {
-                continue;
-            }
-            let xm = top.x + 0.5 * (ta + tb) * d.x;
-            if xm <= -r {
-                continue;
-            }
-            if xm >= r {
-                acc += s(top.y + tb * d.y) - s(top.y + ta * d.y);
-                continue;
-            }
-            let len = tb - ta;
-            let mut q = 0.0;
-            for &(node, weight) in rule {
-                let t = ta + node * len;
-                q += weight * s(top.x + t * d.x) * filter.eval(top.y + t * d.y);
-            }
-            acc += q * len * d.y;
-        }
-        e.sign() * acc
+        e.sign() * integral_between_cuts(filter, rule, &cuts, top, d)
     }
 
     /// Coordinates: near the footprints, on knots, far away.
