@@ -135,8 +135,8 @@ fn lattice_at(origin: f64, step: f64, i: u32) -> f64 {
 }
 
 /// [`first_at_or_after`] below an estimate `i` at or after `v`. Out of line: the search loops
-/// rarely run a step, and inlined the compiler vectorizes them sixteen steps at a time, which
-/// cost the edge walk a quarter of its instructions.
+/// rarely run a step, and inlined the compiler vectorized them sixteen steps at a time, which
+/// was half of the point sampler's instructions.
 #[cold]
 #[inline(never)]
 fn step_down(v: f64, origin: f64, step: f64, mut i: u32) -> u32 {
@@ -416,11 +416,13 @@ mod tests {
             t in -0.2f64..1.2,
             nudge in -2i64..=2,
         ) {
-            let (origin, step) = (if far { origin * 1e12 } else { origin }, 10f64.powf(log_step));
+            let origin = if far { origin * 1e12 } else { origin };
+            let step = 10f64.powf(log_step);
+            let at = |i: u32| lattice_at(origin, step, i);
             // Near a position, a few ulps either side of it, or anywhere.
-            let at = |i: u32| origin + i as f64 * step;
             let near = at((t.clamp(0.0, 1.0) * n as f64) as u32);
-            let v = (0..nudge.abs()).fold(near, |v, _| if nudge > 0 { v.next_up() } else { v.next_down() });
+            let ulps = |v: f64, _| if nudge > 0 { v.next_up() } else { v.next_down() };
+            let v = (0..nudge.abs()).fold(near, ulps);
             for v in [v, origin + t * n as f64 * step] {
                 let plain = (0..n).find(|&i| at(i) >= v).unwrap_or(n);
                 proptest::prop_assert_eq!(first_at_or_after(v, origin, step, n), plain);
