@@ -652,7 +652,7 @@ fn crossing(
     unseparated_crossing(pi, pj, a_pts, b_pts)
 }
 
-/// [`crossing`] of a pair not separated.
+/// [`crossing`] of a pair not separated: out of line, so that the inlined screen stays small.
 fn unseparated_crossing(
     pi: &ScreenPolygon,
     pj: &ScreenPolygon,
@@ -716,8 +716,8 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Vec<Shape>]) -> Vec<(DVe
         }
     }
     // In one pass over the shapes: each one's tiles `x0..=x1` × `y0..=y1` as
-    // `[x0, x1, y0, y1]` (none, an empty range, when its box is off screen), and the tiles'
-    // counts for the counting sort; then the left sides' sort keys. Shape `k` is
+    // `[x0, x1, y0, y1]` (none, an empty range, when its box is off screen), the tiles'
+    // counts for the counting sort and the left side's sort key. Shape `k` is
     // `shapes[k / POLYGON_CHUNK][k % POLYGON_CHUNK]` (one list per chunk of polygons).
     let count: usize = shapes.iter().map(Vec::len).sum();
     debug_assert!(
@@ -730,7 +730,8 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Vec<Shape>]) -> Vec<(DVe
     let bounds_of = |k: u32| &shapes[k as usize / POLYGON_CHUNK][k as usize % POLYGON_CHUNK].bounds;
     let tiles = tiles_x * tiles_y;
     let mut start = vec![0u32; tiles + 1];
-    let mut spans: Vec<[u32; 4]> = Vec::with_capacity(count);
+    let mut ranges: Vec<[u32; 4]> = Vec::with_capacity(count);
+    let mut keys: Vec<u64> = Vec::with_capacity(count);
     for s in shapes.iter().flatten() {
         let b = &s.bounds;
         let r = if b[2] < 0.0 || b[3] < 0.0 || b[0] > w || b[1] > h {
@@ -741,20 +742,16 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Vec<Shape>]) -> Vec<(DVe
             [x0 as u32, x1 as u32, y0 as u32, y1 as u32]
         };
         each_tile(&r, tiles_x, |t| start[t + 1] += 1);
-        spans.push(r);
+        ranges.push(r);
+        keys.push(ordered_bits_f64(b[0]));
     }
-    let keys: Vec<u64> = shapes
-        .iter()
-        .flatten()
-        .map(|s| ordered_bits_f64(s.bounds[0]))
-        .collect();
     for t in 0..tiles {
         start[t + 1] += start[t];
     }
     let mut fill = start.clone();
     let mut binned = vec![0u32; start[tiles] as usize];
     for k in by_left_side(&keys) {
-        each_tile(&spans[k as usize], tiles_x, |t| {
+        each_tile(&ranges[k as usize], tiles_x, |t| {
             binned[fill[t] as usize] = k;
             fill[t] += 1;
         });
@@ -774,7 +771,7 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Vec<Shape>]) -> Vec<(DVe
                 // is monotone: this tile's column only if one of the boxes starts in it (all
                 // binned here start in it or before). A NaN side counts as starting here.
                 entries.extend(bin.iter().map(|&k| {
-                    let (r, b) = (&spans[k as usize], bounds_of(k));
+                    let (r, b) = (&ranges[k as usize], bounds_of(k));
                     let column = r[0] as usize == tx || b[0].is_nan();
                     let row = r[2] as usize == ty || b[1].is_nan();
                     (*b, k, u8::from(column) | u8::from(row) << 1)

@@ -20,9 +20,10 @@
 //!    pixel: every tagged pixel it reaches and does not cull gets a [`Fragment`] (depth,
 //!    colour, `F`; masks and regions are recomputed from the polygon when needed, see
 //!    [`store`]);
-//! 5. **resolve** — per record not settled, front to back: by sub-sample masks ([`resolve`]) or, with
-//!    [`ResolveMode::Geometry`], exactly by clipping the fragments' kept edges against each
-//!    other ([`geometry`]), with the mask resolve as the bounded fallback.
+//! 5. **resolve** — per record not settled, front to back: by sub-sample masks
+//!    ([`resolve`]) or, with [`ResolveMode::Geometry`], exactly by clipping the fragments'
+//!    kept edges against each other ([`geometry`]), with the mask resolve as the bounded
+//!    fallback.
 //!
 //! The image does not depend on the order of the input polygons: ties are broken by keys
 //! derived from each polygon's own data, and the store's state is a function of the set of
