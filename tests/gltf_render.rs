@@ -11,7 +11,8 @@
 //! - Welding and tagging (DESIGN §6, Crow "Improved Efficiency Through Selective Filtering"):
 //!   a smooth sphere exploded into a triangle soup split by texture coordinates tags only its
 //!   silhouette; a cube with split normals tags all 24 triangle edges on its 12 edges and none
-//!   of its 12 face diagonals.
+//!   of its 12 face diagonals, and so does a cube on shared vertices without normals (flat
+//!   shaded: its faces meet in creases although they share vertex indices).
 
 use std::collections::HashMap;
 
@@ -727,6 +728,49 @@ fn on_cube_edge(mesh: &Mesh, a: u32, b: u32) -> bool {
     d.to_array().iter().filter(|v| **v != 0.0).count() == 1
 }
 
+/// Asserts that the 12 triangles of a cube on the screen have exactly the triangle edges on
+/// the cube's 12 edges tagged, and none of the 6 face diagonals.
+fn assert_only_cube_edges_tagged(screen: &ScreenScene, mesh: &Mesh) {
+    let adjacency = Adjacency::build(screen);
+    let tags = Tags::build(screen, &adjacency, 0.5, &TagOptions::DEFAULT);
+    assert_eq!(tags.small_polygons, 0);
+    let edges = edges_with_mesh_neighbours(screen, &tags, mesh);
+    assert_eq!(edges.len(), 36);
+    for e in &edges {
+        assert_eq!(
+            e.tagged,
+            on_cube_edge(mesh, e.a, e.b),
+            "edge {}–{}",
+            e.a,
+            e.b
+        );
+    }
+    // 12 cube edges × 2 triangle edges each; the 6 diagonals (12 triangle edges) are smooth.
+    assert_eq!(tags.tagged_edges, 24);
+}
+
+#[test]
+fn flat_shaded_cube_on_shared_vertices_tags_its_edges_as_creases() {
+    // Lit without normals, so every face is shaded with its own face normal (glTF's flat
+    // normals): its 8 shared vertices take a different colour in each face they bound. The
+    // faces meet in creases, which must be tagged although the vertex indices are shared;
+    // the diagonals, between two triangles of one face and one colour, must not.
+    let mut mesh = cube_mesh(false);
+    mesh.normals = None;
+    let dir = TempDir::new("gltf-render", "flat-cube");
+    let loaded = write_and_load(
+        &dir,
+        "cube-flat.glb",
+        &scene_doc(&lit_scene(mesh, true, Vec3::new(3.0, 2.25, 4.05), 96)),
+    );
+    let mesh = &loaded.scene.meshes[0];
+    assert_eq!(mesh.positions.len(), 8);
+    assert!(mesh.normals.is_none());
+    let screen = project(&loaded.scene, 96, 96);
+    assert_eq!(screen.polygons.len(), 12);
+    assert_only_cube_edges_tagged(&screen, mesh);
+}
+
 #[test]
 fn split_normal_cube_tags_all_its_edges_and_no_diagonal() {
     let eye = Vec3::new(3.0, 2.25, 4.05);
@@ -751,22 +795,7 @@ fn split_normal_cube_tags_all_its_edges_and_no_diagonal() {
         .filter(|p| p.facing == Facing::Back)
         .count();
     assert_eq!(back, 6);
-    let adjacency = Adjacency::build(&screen);
-    let tags = Tags::build(&screen, &adjacency, 0.5, &TagOptions::DEFAULT);
-    assert_eq!(tags.small_polygons, 0);
-    let edges = edges_with_mesh_neighbours(&screen, &tags, mesh);
-    assert_eq!(edges.len(), 36);
-    for e in &edges {
-        assert_eq!(
-            e.tagged,
-            on_cube_edge(mesh, e.a, e.b),
-            "edge {}–{}",
-            e.a,
-            e.b
-        );
-    }
-    // 12 cube edges × 2 triangle edges each; the 6 diagonals (12 triangle edges) are smooth.
-    assert_eq!(tags.tagged_edges, 24);
+    assert_only_cube_edges_tagged(&screen, mesh);
 
     // Control: the same cube with shared vertices and normals. Now only the silhouette is
     // tagged: the 6 cube edges between a front and a back face, each from both sides.

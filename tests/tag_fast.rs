@@ -99,8 +99,9 @@ fn push(scene: &mut ScreenScene, mut vertices: Vec<ScreenVertex>, facing: Facing
 #[derive(Clone, Copy, Debug)]
 struct Cell {
     /// 0: shared vertices; 1: a fresh key with the same value (welded by value); 2: a fresh
-    /// key and another colour (a crease); 3: the shared key with another colour (welded by
-    /// key); 4: the same triangle again (edges shared three ways).
+    /// key and another colour (a crease); 3: the shared key with another colour (a crease on
+    /// a shared index, as flat shading makes; welded only to other such vertices); 4: the
+    /// same triangle again (edges shared three ways).
     split: u8,
     back: bool,
     diagonal: bool,

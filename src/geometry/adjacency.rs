@@ -2,24 +2,28 @@
 //! polygon across it, if any.
 //!
 //! Vertices are matched after welding exact duplicates: two screen vertices are the same
-//! vertex when their source keys are equal or when their position, depth and colour are
-//! bitwise equal (so triangle soups, and meshes split only for attributes the renderer
-//! ignores, still find their neighbours). Vertices that a mesh split for a normal or a
-//! colour shade to different colours and stay apart, so creases and colour boundaries have
-//! no neighbour — exactly the property the paper uses to find them.
+//! vertex when their position, depth and colour are bitwise equal. A mesh vertex projects to
+//! the same position and depth in every polygon that uses it, so shared indices weld, and so
+//! do triangle soups and meshes split only for attributes the renderer ignores. A vertex
+//! whose polygons shade it to different colours does not weld: a split normal or colour, a
+//! flat-shaded mesh (lit without normals, so each face has its own colour) or a front and a
+//! back colour. So creases and colour boundaries have no neighbour, exactly the property the
+//! paper uses to find them; and across every edge that keeps a neighbour depth and colour
+//! are continuous, which is what lets the point sampler render it exactly (DESIGN §6).
 //!
-//! [`Adjacency::build`] welds without hash maps, in one pass over the vertices: the keys of a
-//! projected scene are dense mesh vertex indices, so a table indexed by the key finds each
-//! key's first vertex (scenes with sparse keys sort packed `(key, vertex)` pairs with an LSD
-//! radix sort instead). Values are compared only among the first vertex of each (key, value),
-//! sorted by a fingerprint of the value. A union-find whose roots are the least vertex of
-//! their class joins the two relations, and the classes are numbered in order of their least
-//! vertex in place. Edges are then bucketed by their lower welded vertex with a counting sort
-//! and matched within each (small) bucket, reading only the vertex offsets, never the
+//! [`Adjacency::build`] welds without hash maps, in one pass over the vertices: the source
+//! keys of a projected scene are dense mesh vertex indices, and a vertex of one key almost
+//! always has the value of that key's first vertex, so a table indexed by the key finds each
+//! vertex's likely twin (scenes with sparse keys sort packed `(key, vertex)` pairs with an
+//! LSD radix sort instead). Values are compared across keys only among the first vertex of
+//! each (key, value), sorted by a fingerprint of the value. A union-find whose roots are the
+//! least vertex of their class joins the two, and the classes are numbered in order of their
+//! least vertex in place. Edges are then bucketed by their lower welded vertex with a counting
+//! sort and matched within each (small) bucket, reading only the vertex offsets, never the
 //! polygons. The cost is the one pass over the scene's vertex memory and the pages of the
 //! new arrays: on `mesh-field` (200k triangles, 600k vertex slots) about 25 ms against
-//! 270 ms for [`Adjacency::build_naive`], the plain twin (hash maps, one sort of all edge
-//! tuples) that the tests hold it to: the two are equal.
+//! 270 ms for [`Adjacency::build_naive`], the plain twin (a hash map of values, one sort of all
+//! edge tuples) that the tests hold it to: the two are equal.
 
 use std::collections::HashMap as StdHashMap;
 use std::hash::{BuildHasherDefault, Hasher};
@@ -82,43 +86,20 @@ fn bits(v: &ScreenVertex) -> [u64; 5] {
     ]
 }
 
-/// The naive twin of [`weld`]: hash maps from key and from value to the first vertex seen.
+/// The naive twin of [`weld`]: a hash map from value bits to the class of the first vertex
+/// with them.
 fn weld_naive(scene: &ScreenScene) -> (Vec<u32>, usize) {
-    let total: usize = scene.polygons.iter().map(|p| p.vertices.len()).sum();
-    let mut by_key: HashMap<u32, u32> =
-        HashMap::with_capacity_and_hasher(total, Default::default());
-    let mut by_value: HashMap<[u64; 5], u32> =
-        HashMap::with_capacity_and_hasher(total, Default::default());
-    // Union of the two relations, resolved with a small union-find.
-    let mut parent: Vec<u32> = Vec::with_capacity(total);
-    let mut ids = Vec::with_capacity(total);
-    for v in scene.polygons.iter().flat_map(|p| &p.vertices) {
-        let me = parent.len() as u32;
-        parent.push(me);
-        for other in [by_key.get(&v.key).copied(), by_value.get(&bits(v)).copied()]
-            .into_iter()
-            .flatten()
-        {
-            let (a, b) = (find(&mut parent, me), find(&mut parent, other));
-            if a != b {
-                parent[a.max(b) as usize] = a.min(b);
-            }
-        }
-        by_key.entry(v.key).or_insert(me);
-        by_value.entry(bits(v)).or_insert(me);
-        ids.push(me);
-    }
-    // Compact the roots to 0..n in first-seen order.
-    let mut compact: HashMap<u32, u32> = HashMap::default();
-    let classes = ids
+    let mut by_value: HashMap<[u64; 5], u32> = HashMap::default();
+    let classes = scene
+        .polygons
         .iter()
-        .map(|&i| {
-            let root = find(&mut parent, i);
-            let next = compact.len() as u32;
-            *compact.entry(root).or_insert(next)
+        .flat_map(|p| &p.vertices)
+        .map(|v| {
+            let next = by_value.len() as u32;
+            *by_value.entry(bits(v)).or_insert(next)
         })
         .collect();
-    (classes, compact.len())
+    (classes, by_value.len())
 }
 
 /// `offsets[p]`: the first vertex (and edge) slot of polygon `p`; `offsets[n]` the total.
@@ -212,24 +193,22 @@ struct Rep<'a> {
 
 /// Welds exact duplicates: returns the [`edge_offsets`], a class id per vertex, polygon by
 /// polygon in order, the classes numbered in order of their first vertex; and the number of
-/// classes. The classes
-/// are those of [`weld_naive`]: the transitive closure of equal keys and equal value bits.
+/// classes. The classes are those of [`weld_naive`]: equal value bits.
 ///
-/// Equal keys first ([`join_keys_by_table`], or [`join_keys_by_sort`] when the keys are not
-/// dense): every vertex joins the first vertex of its key, and the first vertex of each
-/// distinct value of a key is a representative (usually one per key). Equal values are then
-/// found among the representatives only ([`join_values`]): every vertex is joined to a
-/// representative of its value by its key, so that reaches every pair of equal values.
+/// Twins first ([`join_twins_by_table`], or [`join_twins_by_sort`] when the keys are not
+/// dense): every vertex joins the first vertex of its key with its value, its
+/// representative (usually one per key). Equal values of different keys are then found among
+/// the representatives only ([`join_values`]).
 fn weld(scene: &ScreenScene) -> (Vec<u32>, Vec<u32>, usize) {
     // At least three vertices a polygon.
     let mut parent = Vec::with_capacity(3 * scene.polygons.len());
     let mut reps = Vec::new();
     let mut offsets = Vec::with_capacity(scene.polygons.len() + 1);
-    if !join_keys_by_table(scene, &mut offsets, &mut parent, &mut reps) {
+    if !join_twins_by_table(scene, &mut offsets, &mut parent, &mut reps) {
         reps.clear();
         offsets = edge_offsets(scene);
         parent = vec![0; offsets[scene.polygons.len()] as usize];
-        join_keys_by_sort(scene, &mut parent, &mut reps);
+        join_twins_by_sort(scene, &mut parent, &mut reps);
     }
     join_values(&mut parent, &reps);
     // Number the roots (each its class's least vertex) in vertex order, in place: every
@@ -253,11 +232,11 @@ fn same_bits(a: &[u64; 5], b: &[u64; 5]) -> bool {
     a.iter().zip(b).fold(0, |acc, (x, y)| acc | (x ^ y)) == 0
 }
 
-/// Joins equal keys through a table indexed by the key, in one pass over the polygons in
-/// order that also pushes their [`edge_offsets`] (and `parent`): the keys of a projected
-/// scene are mesh vertex indices and a few fresh ones, dense from 0. Gives up (returns
-/// false) at a key beyond 12 per polygon (4 per vertex at least), plus 64.
-fn join_keys_by_table<'a>(
+/// Joins twins (equal key and value) through a table indexed by the key, in one pass over
+/// the polygons in order that also pushes their [`edge_offsets`] (and `parent`): the keys of
+/// a projected scene are mesh vertex indices and a few fresh ones, dense from 0. Gives up
+/// (returns false) at a key beyond 12 per polygon (4 per vertex at least), plus 64.
+fn join_twins_by_table<'a>(
     scene: &'a ScreenScene,
     offsets: &mut Vec<u32>,
     parent: &mut Vec<u32>,
@@ -277,28 +256,28 @@ fn join_keys_by_table<'a>(
             if key >= head.len() {
                 head.resize((key + 1).max(2 * head.len()).min(limit), NONE);
             }
-            let mut r = head[key];
             let fresh = Rep {
                 vertex: i,
                 next: NONE,
                 value: v,
             };
+            let mut r = head[key];
             if r == NONE {
                 head[key] = reps.len() as u32;
                 parent.push(i);
                 reps.push(fresh);
                 continue;
             }
-            // The head's vertex is the key's first.
-            parent.push(reps[r as usize].vertex);
             let b = bits(v);
             loop {
                 let rep = &reps[r as usize];
                 if same_bits(&bits(rep.value), &b) {
+                    parent.push(rep.vertex);
                     break;
                 }
                 if rep.next == NONE {
                     reps[r as usize].next = reps.len() as u32;
+                    parent.push(i);
                     reps.push(fresh);
                     break;
                 }
@@ -310,9 +289,9 @@ fn join_keys_by_table<'a>(
     true
 }
 
-/// Joins equal keys by sorting `(key, vertex)` pairs: each run of one key joins its first
-/// vertex, and the first vertex of each distinct value in the run is a representative.
-fn join_keys_by_sort<'a>(scene: &'a ScreenScene, parent: &mut [u32], reps: &mut Vec<Rep<'a>>) {
+/// Joins twins by sorting `(key, vertex)` pairs: in each run of one key, every vertex joins
+/// the first vertex of its value in the run, which is a representative.
+fn join_twins_by_sort<'a>(scene: &'a ScreenScene, parent: &mut [u32], reps: &mut Vec<Rep<'a>>) {
     let vertices: Vec<&ScreenVertex> = scene.polygons.iter().flat_map(|p| &p.vertices).collect();
     debug_assert_eq!(vertices.len(), parent.len());
     let mut pairs: Vec<u64> = vertices
@@ -322,19 +301,21 @@ fn join_keys_by_sort<'a>(scene: &'a ScreenScene, parent: &mut [u32], reps: &mut 
         .collect();
     radix_sort_high(&mut pairs, &mut Vec::new());
     for run in pairs.chunk_by(|x, y| x >> 32 == y >> 32) {
-        let first = run[0] as u32;
         let from = reps.len();
         for &x in run {
             let i = x as u32;
-            parent[i as usize] = first;
             let b = bits(vertices[i as usize]);
-            if !reps[from..].iter().any(|r| same_bits(&bits(r.value), &b)) {
-                reps.push(Rep {
-                    vertex: i,
-                    next: NONE,
-                    value: vertices[i as usize],
-                });
-            }
+            parent[i as usize] = match reps[from..].iter().find(|r| same_bits(&bits(r.value), &b)) {
+                Some(twin) => twin.vertex,
+                None => {
+                    reps.push(Rep {
+                        vertex: i,
+                        next: NONE,
+                        value: vertices[i as usize],
+                    });
+                    i
+                }
+            };
         }
     }
 }
@@ -558,5 +539,23 @@ mod tests {
         let adj = Adjacency::build(&s);
         assert_eq!(adj.neighbour(0, 2), None);
         assert_eq!(adj.neighbour(1, 0), None);
+    }
+
+    #[test]
+    fn shared_keys_with_different_colours_do_not_weld() {
+        // Flat shading: the two triangles share the source vertices of their common edge
+        // (keys), but each shades them with its own face colour. The edge is a crease.
+        for (color_b, neighbours) in [(Vec3::ONE, true), (Vec3::new(0.5, 0.5, 1.0), false)] {
+            let mut s = ScreenScene::new(10, 10, Vec3::ZERO);
+            quad_as_two_triangles(&mut s, color_b);
+            let shared = [s.polygons[0].vertices[0].key, s.polygons[0].vertices[2].key];
+            s.polygons[1].vertices[0].key = shared[0];
+            s.polygons[1].vertices[1].key = shared[1];
+            let adj = Adjacency::build(&s);
+            assert_eq!(adj, Adjacency::build_naive(&s));
+            assert_eq!(adj.neighbour(0, 2).is_some(), neighbours, "{color_b}");
+            assert_eq!(adj.neighbour(1, 0).is_some(), neighbours, "{color_b}");
+            assert_eq!(adj.welded_vertices, if neighbours { 4 } else { 6 });
+        }
     }
 }
