@@ -10,8 +10,9 @@
 //!
 //! One discontinuity is not an edge of any polygon: the line where two interpenetrating
 //! polygons cross. Tagging finds those lines too (pairs of overlapping polygons, binned by
-//! screen tile, whose depth difference changes sign over their overlap) and tags the pixels
-//! along them, so that the records resolve them per sub-sample.
+//! screen tile, whose depth difference changes sign over their overlap; neighbours in the
+//! adjacency list only touch, and are skipped) and tags the pixels along them, so that the
+//! records resolve them per sub-sample.
 //!
 //! [`Tags::build`] is the fast path, equal bit for bit to [`Tags::build_naive`] (the plain
 //! loops, kept as the twin the tests hold it to): one parallel pass over chunks of polygons
@@ -34,7 +35,7 @@ use rayon::prelude::*;
 
 use super::adjacency::{Adjacency, edge_offsets};
 use super::floor::{ceil_i64, floor_i64};
-use super::{ScreenPolygon, ScreenScene, ScreenVertex};
+use super::{Facing, ScreenPolygon, ScreenScene, ScreenVertex};
 use crate::ordered::ordered_bits_f64;
 
 /// Thresholds for tagging small and thin polygons.
@@ -120,13 +121,16 @@ impl Tags {
             scene.polygons.len() + 1,
             "adjacency of another scene"
         );
+        // Each polygon's facing, packed: the edge tags read it for every neighbour, and a
+        // neighbour's polygon is seldom in cache.
+        let facing: Vec<Facing> = scene.polygons.par_iter().map(|p| p.facing).collect();
         let parts: Vec<Chunk> = scene
             .polygons
             .par_chunks(POLYGON_CHUNK)
             .enumerate()
             .map(|(c, chunk)| {
                 tag_chunk(
-                    scene,
+                    &facing,
                     adjacency,
                     &offsets,
                     options,
@@ -149,7 +153,7 @@ impl Tags {
             shapes.push(part.shapes);
         }
         let intersection_lines = if options.intersections {
-            let lines = intersection_segments(scene, &shapes);
+            let lines = intersection_segments(scene, adjacency, &shapes);
             segments.extend_from_slice(&lines);
             lines.len()
         } else {
@@ -208,7 +212,7 @@ impl Tags {
             }
         }
         let intersection_lines = if options.intersections {
-            mark_intersections_naive(scene, &mut pixels, radius)
+            mark_intersections_naive(scene, adjacency, &mut pixels, radius)
         } else {
             0
         };
@@ -403,7 +407,7 @@ struct Chunk {
 /// per-polygon loop of [`Tags::build_naive`], without marking), and takes their shapes: only
 /// tagged edges touch the polygon's vertices again.
 fn tag_chunk(
-    scene: &ScreenScene,
+    facing: &[Facing],
     adjacency: &Adjacency,
     offsets: &[u32],
     options: &TagOptions,
@@ -431,9 +435,8 @@ fn tag_chunk(
             (0..neighbours.len()).for_each(&mut tag);
             continue;
         }
-        let open = |q: u32| {
-            q == super::adjacency::NO_NEIGHBOUR || scene.polygons[q as usize].facing != poly.facing
-        };
+        let open =
+            |q: u32| q == super::adjacency::NO_NEIGHBOUR || facing[q as usize] != poly.facing;
         // A triangle's three edges unrolled.
         if let &[q0, q1, q2] = neighbours {
             for (e, q) in [q0, q1, q2].into_iter().enumerate() {
@@ -572,7 +575,16 @@ const TILE: f64 = 16.0;
 /// Tags the pixels along every line where two overlapping polygons' depth planes cross inside
 /// their common region; returns the number of such lines. The naive twin of
 /// [`intersection_segments`]: every pair of polygons in each tile.
-fn mark_intersections_naive(scene: &ScreenScene, pixels: &mut BitVec, radius: f64) -> usize {
+///
+/// Neighbours (polygons that share an edge in `adjacency`) are not tested: they share the
+/// edge's ends in position and depth, so their depth planes meet on its line, and they lie on
+/// either side of it. They touch; they do not cross.
+fn mark_intersections_naive(
+    scene: &ScreenScene,
+    adjacency: &Adjacency,
+    pixels: &mut BitVec,
+    radius: f64,
+) -> usize {
     let tiles_x = (scene.width as f64 / TILE).ceil().max(1.0) as usize;
     let tiles_y = (scene.height as f64 / TILE).ceil().max(1.0) as usize;
     let bounds: Vec<(DVec2, DVec2)> = scene.polygons.iter().map(|p| p.bounds()).collect();
@@ -616,6 +628,9 @@ fn mark_intersections_naive(scene: &ScreenScene, pixels: &mut BitVec, radius: f6
                     continue;
                 }
                 if tile_of(lo.x, tiles_x) != tx || tile_of(lo.y, tiles_y) != ty {
+                    continue;
+                }
+                if adjacency.neighbours(i as u32).contains(&(j as u32)) {
                     continue;
                 }
                 let (pi, pj) = (&scene.polygons[i], &scene.polygons[j]);
@@ -689,15 +704,20 @@ fn unseparated_crossing(
     Some((*on_line.first()?, *on_line.last()?))
 }
 
-/// The crossing segments ([`crossing`]) of every pair of polygons whose boxes overlap with
-/// positive area and whose depth ranges meet, in no particular order but deterministically.
+/// The crossing segments ([`crossing`]) of every pair of polygons, not neighbours, whose boxes
+/// overlap with positive area and whose depth ranges meet, in no particular order but
+/// deterministically.
 ///
 /// Polygons are sorted once by their boxes' left side ([`by_left_side`]) and binned by
 /// screen tile in that order (counting sort into one array), so each tile's bin comes out
 /// sorted as a per-tile sort would leave it; each tile, in parallel, sweeps its bin, so only
 /// pairs whose boxes overlap in `x` are looked at. A pair is taken in the tile holding the
 /// least corner of the two boxes' intersection only, as in [`mark_intersections_naive`].
-fn intersection_segments(scene: &ScreenScene, shapes: &[Vec<Shape>]) -> Vec<(DVec2, DVec2)> {
+fn intersection_segments(
+    scene: &ScreenScene,
+    adjacency: &Adjacency,
+    shapes: &[Vec<Shape>],
+) -> Vec<(DVec2, DVec2)> {
     let tiles_x = (scene.width as f64 / TILE).ceil().max(1.0) as usize;
     let tiles_y = (scene.height as f64 / TILE).ceil().max(1.0) as usize;
     // As `((v / TILE).floor().max(0.0) as usize).min(n - 1)`: the saturating cast truncates,
@@ -805,6 +825,9 @@ fn intersection_segments(scene: &ScreenScene, shapes: &[Vec<Shape>]) -> Vec<(DVe
                             continue;
                         }
                         if tile_of(lo.x, tiles_x) != tx || tile_of(lo.y, tiles_y) != ty {
+                            continue;
+                        }
+                        if adjacency.neighbours(i).contains(&j) {
                             continue;
                         }
                         let (pi, pj) = (&scene.polygons[i as usize], &scene.polygons[j as usize]);
@@ -1016,6 +1039,56 @@ mod tests {
                 .map(|&k| ((k >> spread) / ties * ties).rotate_left(shift))
                 .collect();
             proptest::prop_assert_eq!(order_by_key(&keys), order_by_key_naive(&keys));
+        }
+    }
+
+    /// A triangle through `points` with the depth plane through `z`, screen-clockwise.
+    fn triangle_with_depths(points: [DVec2; 3], z: [f64; 3]) -> ScreenPolygon {
+        let mut vertices: Vec<ScreenVertex> = points
+            .iter()
+            .zip(z)
+            .map(|(&pos, z)| ScreenVertex {
+                pos,
+                z,
+                color: glam::Vec3::ONE,
+                key: 0,
+            })
+            .collect();
+        if crate::geometry::clip::signed_area(&points) < 0.0 {
+            vertices.reverse();
+        }
+        let fit: Vec<(DVec2, f64)> = vertices.iter().map(|v| (v.pos, v.z)).collect();
+        ScreenPolygon {
+            id: 0,
+            surface: 0,
+            source: 0,
+            facing: Facing::Front,
+            depth: crate::geometry::Plane::fit(&fit),
+            color: crate::geometry::ColorPlane::constant(glam::Vec3::ONE),
+            vertices,
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn neighbours_never_cross(
+            ends in proptest::array::uniform4(-3000.0f64..3000.0),
+            apexes in proptest::array::uniform4(-3000.0f64..3000.0),
+            z in proptest::array::uniform4(0.0f64..1.0),
+        ) {
+            // Two triangles on either side of a shared edge `a–b`, sharing its ends' depths
+            // (as the adjacency's welded vertices do): the search skips such pairs because
+            // `crossing` cannot find a line between them.
+            let (a, b) = (DVec2::new(ends[0], ends[1]), DVec2::new(ends[2], ends[3]));
+            let (c, d) = (DVec2::new(apexes[0], apexes[1]), DVec2::new(apexes[2], apexes[3]));
+            let side = |p: DVec2| (b - a).perp_dot(p - a);
+            proptest::prop_assume!(side(c) > 1e-3 * (b - a).length());
+            proptest::prop_assume!(side(d) < -1e-3 * (b - a).length());
+            let one = triangle_with_depths([a, b, c], [z[0], z[1], z[2]]);
+            let other = triangle_with_depths([b, a, d], [z[1], z[0], z[3]]);
+            let (p, q) = (one.point_vec(), other.point_vec());
+            proptest::prop_assert_eq!(crossing(&one, &other, &p, &q), None);
+            proptest::prop_assert_eq!(crossing(&other, &one, &q, &p), None);
         }
     }
 
