@@ -184,11 +184,14 @@ fn union(parent: &mut [u32], a: u32, b: u32) {
 const NONE: u32 = u32::MAX;
 
 /// The first vertex of one key with one value: the weld compares values among these only.
-struct Rep<'a> {
+/// The value's bits are kept here, not read from the polygon again: a key's later vertices
+/// come polygons later (a mesh row later, on a grid), where the first polygon is seldom in
+/// cache any more.
+struct Rep {
     vertex: u32,
     /// The next representative of the same key (another value), or [`NONE`].
     next: u32,
-    value: &'a ScreenVertex,
+    bits: [u64; 5],
 }
 
 /// Welds exact duplicates: returns the [`edge_offsets`], a class id per vertex, polygon by
@@ -236,11 +239,11 @@ fn same_bits(a: &[u64; 5], b: &[u64; 5]) -> bool {
 /// the polygons in order that also pushes their [`edge_offsets`] (and `parent`): the keys of
 /// a projected scene are mesh vertex indices and a few fresh ones, dense from 0. Gives up
 /// (returns false) at a key beyond 12 per polygon (4 per vertex at least), plus 64.
-fn join_twins_by_table<'a>(
-    scene: &'a ScreenScene,
+fn join_twins_by_table(
+    scene: &ScreenScene,
     offsets: &mut Vec<u32>,
     parent: &mut Vec<u32>,
-    reps: &mut Vec<Rep<'a>>,
+    reps: &mut Vec<Rep>,
 ) -> bool {
     // The first representative of each key.
     let mut head: Vec<u32> = Vec::new();
@@ -256,10 +259,11 @@ fn join_twins_by_table<'a>(
             if key >= head.len() {
                 head.resize((key + 1).max(2 * head.len()).min(limit), NONE);
             }
+            let b = bits(v);
             let fresh = Rep {
                 vertex: i,
                 next: NONE,
-                value: v,
+                bits: b,
             };
             let mut r = head[key];
             if r == NONE {
@@ -268,10 +272,9 @@ fn join_twins_by_table<'a>(
                 reps.push(fresh);
                 continue;
             }
-            let b = bits(v);
             loop {
                 let rep = &reps[r as usize];
-                if same_bits(&bits(rep.value), &b) {
+                if same_bits(&rep.bits, &b) {
                     parent.push(rep.vertex);
                     break;
                 }
@@ -291,7 +294,7 @@ fn join_twins_by_table<'a>(
 
 /// Joins twins by sorting `(key, vertex)` pairs: in each run of one key, every vertex joins
 /// the first vertex of its value in the run, which is a representative.
-fn join_twins_by_sort<'a>(scene: &'a ScreenScene, parent: &mut [u32], reps: &mut Vec<Rep<'a>>) {
+fn join_twins_by_sort(scene: &ScreenScene, parent: &mut [u32], reps: &mut Vec<Rep>) {
     let vertices: Vec<&ScreenVertex> = scene.polygons.iter().flat_map(|p| &p.vertices).collect();
     debug_assert_eq!(vertices.len(), parent.len());
     let mut pairs: Vec<u64> = vertices
@@ -305,13 +308,13 @@ fn join_twins_by_sort<'a>(scene: &'a ScreenScene, parent: &mut [u32], reps: &mut
         for &x in run {
             let i = x as u32;
             let b = bits(vertices[i as usize]);
-            parent[i as usize] = match reps[from..].iter().find(|r| same_bits(&bits(r.value), &b)) {
+            parent[i as usize] = match reps[from..].iter().find(|r| same_bits(&r.bits, &b)) {
                 Some(twin) => twin.vertex,
                 None => {
                     reps.push(Rep {
                         vertex: i,
                         next: NONE,
-                        value: vertices[i as usize],
+                        bits: b,
                     });
                     i
                 }
@@ -329,7 +332,7 @@ fn join_values(parent: &mut [u32], reps: &[Rep]) {
     let mut pairs: Vec<u64> = reps
         .iter()
         .enumerate()
-        .map(|(k, r)| ((fingerprint(&bits(r.value)) >> (64 - wide)) << 32) | k as u64)
+        .map(|(k, r)| ((fingerprint(&r.bits) >> (64 - wide)) << 32) | k as u64)
         .collect();
     radix_sort_high(&mut pairs, &mut Vec::new());
     let mut firsts: Vec<&Rep> = Vec::new();
@@ -340,8 +343,7 @@ fn join_values(parent: &mut [u32], reps: &[Rep]) {
         firsts.clear();
         for &x in run {
             let rep = &reps[x as u32 as usize];
-            let b = bits(rep.value);
-            match firsts.iter().find(|f| same_bits(&bits(f.value), &b)) {
+            match firsts.iter().find(|f| same_bits(&f.bits, &rep.bits)) {
                 Some(f) => union(parent, f.vertex, rep.vertex),
                 None => firsts.push(rep),
             }
