@@ -115,49 +115,59 @@ impl Tags {
         radius: f64,
         options: &TagOptions,
     ) -> Tags {
+        Tags::from_shapes(
+            scene,
+            adjacency,
+            &PolygonShapes::gather(scene, options),
+            radius,
+        )
+    }
+
+    /// [`Tags::build`] from the polygons' shapes, which do not need the adjacency (so the two
+    /// can be built at the same time): the edge tags, the interpenetration lines and the
+    /// marking.
+    pub fn from_shapes(
+        scene: &ScreenScene,
+        adjacency: &Adjacency,
+        shapes: &PolygonShapes,
+        radius: f64,
+    ) -> Tags {
         let offsets = adjacency.offsets().to_vec();
         assert_eq!(
             offsets.len(),
             scene.polygons.len() + 1,
             "adjacency of another scene"
         );
-        // Each polygon's facing, packed: the edge tags read it for every neighbour, and a
-        // neighbour's polygon is seldom in cache.
-        let facing: Vec<Facing> = scene.polygons.par_iter().map(|p| p.facing).collect();
-        let parts: Vec<Chunk> = scene
-            .polygons
-            .par_chunks(POLYGON_CHUNK)
-            .enumerate()
-            .map(|(c, chunk)| {
-                tag_chunk(
-                    &facing,
-                    adjacency,
-                    &offsets,
-                    options,
-                    c * POLYGON_CHUNK,
-                    chunk,
-                )
+        assert_eq!(
+            shapes.small.len(),
+            scene.polygons.len(),
+            "shapes of another scene"
+        );
+        let parts: Vec<EdgeTags> = (0..scene.polygons.len())
+            .into_par_iter()
+            .step_by(POLYGON_CHUNK)
+            .map(|first| {
+                let polygons = first..(first + POLYGON_CHUNK).min(scene.polygons.len());
+                tag_edges(scene, adjacency, &offsets, shapes, polygons)
             })
             .collect();
         let mut edge_tags = BitVec::repeat(false, *offsets.last().unwrap() as usize);
-        let mut shapes = Vec::with_capacity(parts.len());
-        let (mut tagged_edges, mut small_polygons) = (0, 0);
+        let mut tagged_edges = 0;
         let mut segments = Vec::new();
         for part in parts {
             tagged_edges += part.slots.len();
-            small_polygons += part.small;
             for slot in part.slots {
                 edge_tags.set(slot as usize, true);
             }
             segments.extend(part.segments);
-            shapes.push(part.shapes);
         }
-        let intersection_lines = if options.intersections {
-            let lines = intersection_segments(scene, adjacency, &shapes);
-            segments.extend_from_slice(&lines);
-            lines.len()
-        } else {
-            0
+        let intersection_lines = match &shapes.bins {
+            Some(bins) => {
+                let lines = intersection_segments(scene, adjacency, &shapes.shapes, bins);
+                segments.extend_from_slice(&lines);
+                lines.len()
+            }
+            None => 0,
         };
         let mut pixels = BitVec::repeat(false, scene.pixel_count());
         mark_segments(&mut pixels, scene.width, scene.height, &segments, radius);
@@ -166,7 +176,7 @@ impl Tags {
             offsets,
             pixels,
             tagged_edges,
-            small_polygons,
+            small_polygons: shapes.small.iter().filter(|&&s| s).count(),
             intersection_lines,
         }
     }
@@ -391,52 +401,167 @@ fn min_width_fast(points: &[DVec2]) -> f64 {
     best
 }
 
-/// What the tag phase needs of one chunk of polygons, gathered in one pass.
-struct Chunk {
+/// What tagging needs of every polygon before the adjacency is known, gathered in one
+/// parallel pass over the scene ([`PolygonShapes::gather`]): its shape, whether it is small or
+/// thin, its facing, and the screen tiles of the interpenetration search. Only tagged edges
+/// touch a polygon's vertices again.
+pub struct PolygonShapes {
+    shapes: Vec<Shape>,
+    small: Vec<bool>,
+    /// Packed: the edge tags read it for every neighbour, whose polygon is seldom in cache.
+    facing: Vec<Facing>,
+    /// The interpenetration search's bins, when the options ask for it.
+    bins: Option<TileBins>,
+}
+
+/// The polygons binned by screen tile for the interpenetration search, each bin in the order
+/// of the boxes' left sides.
+struct TileBins {
+    tiles_x: usize,
+    tiles_y: usize,
+    /// Each shape's tiles `x0..=x1` × `y0..=y1` as `[x0, x1, y0, y1]` (an empty range when
+    /// its box is off screen).
+    ranges: Vec<[u32; 4]>,
+    /// Tile `t`'s bin is `binned[start[t]..start[t + 1]]`.
+    start: Vec<u32>,
+    binned: Vec<u32>,
+}
+
+/// Calls `f` with each tile of the range `r` ([`TileBins::ranges`]).
+#[inline]
+fn each_tile(r: &[u32; 4], tiles_x: usize, mut f: impl FnMut(usize)) {
+    // Most boxes of a dense mesh lie in one tile.
+    if r[0] == r[1] && r[2] == r[3] {
+        return f(r[2] as usize * tiles_x + r[0] as usize);
+    }
+    for ty in r[2] as usize..=r[3] as usize {
+        for tx in r[0] as usize..=r[1] as usize {
+            f(ty * tiles_x + tx);
+        }
+    }
+}
+
+/// The tile of coordinate `v` among `n`, as `((v / TILE).floor().max(0.0) as usize).min(n -
+/// 1)`: the saturating cast truncates, which is the floor for `v ≥ 0` and zero or less
+/// otherwise, and takes NaN to zero.
+#[inline]
+fn tile_of(v: f64, n: usize) -> usize {
+    (((v / TILE) as i64).max(0) as usize).min(n - 1)
+}
+
+impl PolygonShapes {
+    /// Gathers the shapes of `scene`'s polygons for `options`, in parallel, then bins them
+    /// by tile (a counting sort in the order of [`by_left_side`]).
+    pub fn gather(scene: &ScreenScene, options: &TagOptions) -> Self {
+        let tiles_x = (scene.width as f64 / TILE).ceil().max(1.0) as usize;
+        let tiles_y = (scene.height as f64 / TILE).ceil().max(1.0) as usize;
+        let (w, h) = (scene.width as f64, scene.height as f64);
+        let range = |b: &[f64; 6]| {
+            if b[2] < 0.0 || b[3] < 0.0 || b[0] > w || b[1] > h {
+                [1, 0, 1, 0]
+            } else {
+                let (x0, x1) = (tile_of(b[0], tiles_x), tile_of(b[2], tiles_x));
+                let (y0, y1) = (tile_of(b[1], tiles_y), tile_of(b[3], tiles_y));
+                [x0 as u32, x1 as u32, y0 as u32, y1 as u32]
+            }
+        };
+        // Each polygon's shape, small flag, facing, tile range and left side, in columns.
+        type Columns = (
+            (Vec<Shape>, Vec<bool>),
+            (Vec<Facing>, (Vec<[u32; 4]>, Vec<u64>)),
+        );
+        let ((shapes, small), (facing, (ranges, keys))): Columns = scene
+            .polygons
+            .par_iter()
+            .map_init(Vec::new, |points, poly| {
+                let (shape, small) = Shape::of(poly, options, points);
+                let (r, key) = if options.intersections {
+                    (range(&shape.bounds), ordered_bits_f64(shape.bounds[0]))
+                } else {
+                    ([1, 0, 1, 0], 0)
+                };
+                ((shape, small), (poly.facing, (r, key)))
+            })
+            .unzip();
+        let bins = options.intersections.then(|| {
+            let tiles = tiles_x * tiles_y;
+            let mut start = vec![0u32; tiles + 1];
+            for r in &ranges {
+                each_tile(r, tiles_x, |t| start[t + 1] += 1);
+            }
+            for t in 0..tiles {
+                start[t + 1] += start[t];
+            }
+            let mut fill = start.clone();
+            let mut binned = vec![0u32; start[tiles] as usize];
+            for k in by_left_side(&keys) {
+                each_tile(&ranges[k as usize], tiles_x, |t| {
+                    binned[fill[t] as usize] = k;
+                    fill[t] += 1;
+                });
+            }
+            TileBins {
+                tiles_x,
+                tiles_y,
+                ranges,
+                start,
+                binned,
+            }
+        });
+        Self {
+            shapes,
+            small,
+            facing,
+            bins,
+        }
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        std::mem::size_of_val(self.shapes.as_slice())
+            + self.small.len()
+            + std::mem::size_of_val(self.facing.as_slice())
+            + self.bins.as_ref().map_or(0, |b| {
+                std::mem::size_of_val(b.ranges.as_slice()) + (b.start.len() + b.binned.len()) * 4
+            })
+    }
+}
+
+/// The tagged edges of a range of polygons, in order.
+struct EdgeTags {
     /// Edge slots tagged, in order.
     slots: Vec<u32>,
     /// Their segments, in the same order.
     segments: Vec<(DVec2, DVec2)>,
-    /// Number of small or thin polygons.
-    small: usize,
-    /// The polygons' shapes, in order.
-    shapes: Vec<Shape>,
 }
 
-/// Tags the edges of the polygons `chunk`, the first of which is polygon `first` (the
-/// per-polygon loop of [`Tags::build_naive`], without marking), and takes their shapes: only
-/// tagged edges touch the polygon's vertices again.
-fn tag_chunk(
-    facing: &[Facing],
+/// Tags the edges of the polygons `polygons` (the per-polygon loop of [`Tags::build_naive`],
+/// without marking), from their shapes' small flags, their neighbours and the neighbours'
+/// facing: only a tagged edge reads its polygon.
+fn tag_edges(
+    scene: &ScreenScene,
     adjacency: &Adjacency,
     offsets: &[u32],
-    options: &TagOptions,
-    first: usize,
-    chunk: &[ScreenPolygon],
-) -> Chunk {
-    let mut out = Chunk {
+    shapes: &PolygonShapes,
+    polygons: std::ops::Range<usize>,
+) -> EdgeTags {
+    let mut out = EdgeTags {
         slots: Vec::new(),
         segments: Vec::new(),
-        small: 0,
-        shapes: Vec::with_capacity(chunk.len()),
     };
-    let mut points = Vec::new();
-    for (p, poly) in (first..).zip(chunk) {
-        let (shape, small) = Shape::of(poly, options, &mut points);
-        out.shapes.push(shape);
-        out.small += usize::from(small);
-        let neighbours = adjacency.neighbours(poly.id);
+    let facing = &shapes.facing;
+    for p in polygons {
+        let neighbours = adjacency.neighbours(p as u32);
         let mut tag = |e: usize| {
-            let v = &poly.vertices;
+            let v = &scene.polygons[p].vertices;
             out.slots.push(offsets[p] + e as u32);
             out.segments.push((v[e].pos, v[(e + 1) % v.len()].pos));
         };
-        if small {
+        if shapes.small[p] {
             (0..neighbours.len()).for_each(&mut tag);
             continue;
         }
-        let open =
-            |q: u32| q == super::adjacency::NO_NEIGHBOUR || facing[q as usize] != poly.facing;
+        let open = |q: u32| q == super::adjacency::NO_NEIGHBOUR || facing[q as usize] != facing[p];
         // A triangle's three edges unrolled.
         if let &[q0, q1, q2] = neighbours {
             for (e, q) in [q0, q1, q2].into_iter().enumerate() {
@@ -716,66 +841,18 @@ fn unseparated_crossing(
 fn intersection_segments(
     scene: &ScreenScene,
     adjacency: &Adjacency,
-    shapes: &[Vec<Shape>],
+    shapes: &[Shape],
+    bins: &TileBins,
 ) -> Vec<(DVec2, DVec2)> {
-    let tiles_x = (scene.width as f64 / TILE).ceil().max(1.0) as usize;
-    let tiles_y = (scene.height as f64 / TILE).ceil().max(1.0) as usize;
-    // As `((v / TILE).floor().max(0.0) as usize).min(n - 1)`: the saturating cast truncates,
-    // which is the floor for `v ≥ 0` and zero or less otherwise, and takes NaN to zero.
-    let tile_of = |v: f64, n: usize| (((v / TILE) as i64).max(0) as usize).min(n - 1);
-    let (w, h) = (scene.width as f64, scene.height as f64);
-    fn each_tile(r: &[u32; 4], tiles_x: usize, mut f: impl FnMut(usize)) {
-        // Most boxes of a dense mesh lie in one tile.
-        if r[0] == r[1] && r[2] == r[3] {
-            return f(r[2] as usize * tiles_x + r[0] as usize);
-        }
-        for ty in r[2] as usize..=r[3] as usize {
-            for tx in r[0] as usize..=r[1] as usize {
-                f(ty * tiles_x + tx);
-            }
-        }
-    }
-    // In one pass over the shapes: each one's tiles `x0..=x1` × `y0..=y1` as
-    // `[x0, x1, y0, y1]` (none, an empty range, when its box is off screen), the tiles'
-    // counts for the counting sort and the left side's sort key. Shape `k` is
-    // `shapes[k / POLYGON_CHUNK][k % POLYGON_CHUNK]` (one list per chunk of polygons).
-    let count: usize = shapes.iter().map(Vec::len).sum();
-    debug_assert!(
-        shapes
-            .iter()
-            .rev()
-            .skip(1)
-            .all(|c| c.len() == POLYGON_CHUNK)
-    );
-    let bounds_of = |k: u32| &shapes[k as usize / POLYGON_CHUNK][k as usize % POLYGON_CHUNK].bounds;
+    let TileBins {
+        tiles_x,
+        tiles_y,
+        ref ranges,
+        ref start,
+        ref binned,
+    } = *bins;
     let tiles = tiles_x * tiles_y;
-    let mut start = vec![0u32; tiles + 1];
-    let mut ranges: Vec<[u32; 4]> = Vec::with_capacity(count);
-    let mut keys: Vec<u64> = Vec::with_capacity(count);
-    for s in shapes.iter().flatten() {
-        let b = &s.bounds;
-        let r = if b[2] < 0.0 || b[3] < 0.0 || b[0] > w || b[1] > h {
-            [1, 0, 1, 0]
-        } else {
-            let (x0, x1) = (tile_of(b[0], tiles_x), tile_of(b[2], tiles_x));
-            let (y0, y1) = (tile_of(b[1], tiles_y), tile_of(b[3], tiles_y));
-            [x0 as u32, x1 as u32, y0 as u32, y1 as u32]
-        };
-        each_tile(&r, tiles_x, |t| start[t + 1] += 1);
-        ranges.push(r);
-        keys.push(ordered_bits_f64(b[0]));
-    }
-    for t in 0..tiles {
-        start[t + 1] += start[t];
-    }
-    let mut fill = start.clone();
-    let mut binned = vec![0u32; start[tiles] as usize];
-    for k in by_left_side(&keys) {
-        each_tile(&ranges[k as usize], tiles_x, |t| {
-            binned[fill[t] as usize] = k;
-            fill[t] += 1;
-        });
-    }
+    let bounds_of = |k: u32| &shapes[k as usize].bounds;
     let found: Vec<Vec<(DVec2, DVec2)>> = (0..tiles)
         .into_par_iter()
         .map_init(
@@ -1079,11 +1156,19 @@ mod tests {
             // Two triangles on either side of a shared edge `a–b`, sharing its ends' depths
             // (as the adjacency's welded vertices do): the search skips such pairs because
             // `crossing` cannot find a line between them.
-            let (a, b) = (DVec2::new(ends[0], ends[1]), DVec2::new(ends[2], ends[3]));
-            let (c, d) = (DVec2::new(apexes[0], apexes[1]), DVec2::new(apexes[2], apexes[3]));
-            let side = |p: DVec2| (b - a).perp_dot(p - a);
-            proptest::prop_assume!(side(c) > 1e-3 * (b - a).length());
-            proptest::prop_assume!(side(d) < -1e-3 * (b - a).length());
+            let (mut a, mut b) = (DVec2::new(ends[0], ends[1]), DVec2::new(ends[2], ends[3]));
+            let (c, mut d) = (DVec2::new(apexes[0], apexes[1]), DVec2::new(apexes[2], apexes[3]));
+            let side = |a: DVec2, b: DVec2, p: DVec2| (b - a).perp_dot(p - a);
+            if side(a, b, c) < 0.0 {
+                (a, b) = (b, a);
+            }
+            if side(a, b, d) > 0.0 {
+                // Mirrored across the edge's line.
+                let u = (b - a).normalize_or_zero();
+                d = 2.0 * (a + u * u.dot(d - a)) - d;
+            }
+            let margin = 1e-3 * (b - a).length();
+            proptest::prop_assume!(side(a, b, c) > margin && side(a, b, d) < -margin);
             let one = triangle_with_depths([a, b, c], [z[0], z[1], z[2]]);
             let other = triangle_with_depths([b, a, d], [z[1], z[0], z[3]]);
             let (p, q) = (one.point_vec(), other.point_vec());

@@ -52,7 +52,7 @@ use crate::coverage::{Coverage, CoverageMode, MaskCoverage};
 use crate::filter::Filter;
 use crate::geometry::adjacency::Adjacency;
 use crate::geometry::clip::HalfPlane;
-use crate::geometry::tagging::{TagOptions, Tags};
+use crate::geometry::tagging::{PolygonShapes, TagOptions, Tags};
 use crate::geometry::{Plane, ScreenPolygon, ScreenScene};
 use crate::imaging::LinearImage;
 use crate::ordered::ordered_bits;
@@ -315,7 +315,7 @@ impl RecordsOptions {
         let mut depth = vec![u64::MAX; pixels];
         let mut image = LinearImage::filled(w, h, scene.background);
         let chunk = (band_rows as usize * w as usize).max(1);
-        let (tags, adjacency_bytes, rank, footprints) = stats.time("tag+samples", || {
+        let (tags, tagging_bytes, rank, footprints) = stats.time("tag+samples", || {
             let (bins, rects) = bin_by_band_with(scene, band_rows, r + 1.0, |lo, hi| {
                 [
                     dilated_pixels(lo.x, hi.x, r, w),
@@ -324,11 +324,16 @@ impl RecordsOptions {
             });
             let (tagged, ()) = rayon::join(
                 || {
-                    let (tags, adjacency_bytes) = if self.tagging {
-                        let adjacency = Adjacency::build(scene);
+                    let (tags, tagging_bytes) = if self.tagging {
+                        // The adjacency is serial; the shapes, which do not need it, are
+                        // gathered at the same time.
+                        let (adjacency, shapes) = rayon::join(
+                            || Adjacency::build(scene),
+                            || PolygonShapes::gather(scene, &self.tags),
+                        );
                         (
-                            Tags::build(scene, &adjacency, r, &self.tags),
-                            adjacency.bytes(),
+                            Tags::from_shapes(scene, &adjacency, &shapes, r),
+                            adjacency.bytes() + shapes.bytes(),
                         )
                     } else {
                         (Tags::everything(scene), 0)
@@ -350,7 +355,7 @@ impl RecordsOptions {
                             )
                         })
                         .collect();
-                    (tags, adjacency_bytes, rank, footprints)
+                    (tags, tagging_bytes, rank, footprints)
                 },
                 || {
                     image
@@ -451,7 +456,7 @@ impl RecordsOptions {
                 + bands.iter().map(Band::bytes).sum::<usize>()
                 + setups.iter().map(PolygonSetup::bytes).sum::<usize>()
                 + std::mem::size_of_val(setup_of.as_slice())
-                + adjacency_bytes,
+                + tagging_bytes,
             pixels,
         );
         Rendered { image, stats }
