@@ -757,11 +757,12 @@ fn flat_shaded_cube_on_shared_vertices_tags_its_edges_as_creases() {
     // the diagonals, between two triangles of one face and one colour, must not.
     let mut mesh = cube_mesh(false);
     mesh.normals = None;
+    let eye = Vec3::new(3.0, 2.25, 4.05);
     let dir = TempDir::new("gltf-render", "flat-cube");
     let loaded = write_and_load(
         &dir,
         "cube-flat.glb",
-        &scene_doc(&lit_scene(mesh, true, Vec3::new(3.0, 2.25, 4.05), 96)),
+        &scene_doc(&lit_scene(mesh, true, eye, 96)),
     );
     let mesh = &loaded.scene.meshes[0];
     assert_eq!(mesh.positions.len(), 8);
@@ -769,6 +770,23 @@ fn flat_shaded_cube_on_shared_vertices_tags_its_edges_as_creases() {
     let screen = project(&loaded.scene, 96, 96);
     assert_eq!(screen.polygons.len(), 12);
     assert_only_cube_edges_tagged(&screen, mesh);
+
+    // Its face normals are the split cube's normals, so the two are one picture: records must
+    // filter the flat cube's creases as they filter the split cube's (point-sampled creases
+    // differ from filtered ones by a large part of the faces' contrast).
+    let split = write_and_load(
+        &dir,
+        "cube-split.glb",
+        &scene_doc(&lit_scene(cube_mesh(true), true, eye, 96)),
+    );
+    let method: Method = "records".parse().unwrap();
+    let render = |s: &Scene| method.render(&project(s, 96, 96), Filter::Box).image;
+    let e = errors(&render(&loaded.scene), &render(&split.scene)).unwrap();
+    println!(
+        "flat-shaded vs split-normal cube, records: rmse {:e} max {:e}",
+        e.rmse, e.max_abs
+    );
+    assert!(e.max_abs <= 1e-6, "{e:?}");
 }
 
 #[test]
