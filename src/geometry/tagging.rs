@@ -15,19 +15,23 @@
 //! records resolve them per sub-sample.
 //!
 //! [`Tags::build`] is the fast path, equal bit for bit to [`Tags::build_naive`] (the plain
-//! loops, kept as the twin the tests hold it to): one parallel pass over chunks of polygons
-//! tags each one's edges and gathers what the interpenetration search needs of it (a `Shape`:
-//! bounds and depth range), so that a polygon's vertices are touched again only for a tagged
-//! edge; triangles take fixed-size paths. The interpenetration search sorts the polygons once
-//! by their left side (a radix sort), bins them by tile with a counting sort in that order,
-//! and sweeps each tile's bin, testing tile ownership and depth ranges first; pixels are
-//! marked a row span at a time with word operations, in parallel bands of the bitmap.
-//! Everything is combined in a fixed order, and marking is an OR, so the result does not
-//! depend on the number of threads. Floors and ceilings are taken with integer casts
-//! (`floor_i64`): the baseline x86-64 target calls libm for `f64::floor`. On `mesh-field` the
-//! whole tag phase (adjacency and tags) went from about 315 ms to about 55 ms on one thread,
-//! on `layers-20k` from 75 ms to 33 ms; since then `Tags::build` on `mesh-field` went from
-//! 229.5 M to 160.4 M instructions (callgrind, one thread).
+//! loops, kept as the twin the tests hold it to), in two steps. [`PolygonShapes::gather`]
+//! does not need the adjacency, so records run it while the adjacency is welded: one
+//! parallel pass over the polygons takes what tagging needs of each (a `Shape`: bounds and
+//! depth range; the small-or-thin flag; the facing; the tiles and left side for the
+//! interpenetration search; triangles take fixed-size paths), then sorts the polygons once by
+//! their left side (a radix sort) and bins them by tile with a counting sort in that order.
+//! [`Tags::from_shapes`] tags the edges from the flags and the neighbours' facings alone, so a
+//! polygon's vertices are read again only for a tagged edge, and sweeps each tile's bin,
+//! testing tile ownership and depth ranges first; pixels are marked a row span at a time with
+//! word operations, in parallel bands of the bitmap. Everything is combined in a fixed order,
+//! and marking is an OR, so the result does not depend on the number of threads. Floors and
+//! ceilings are taken with integer casts (`floor_i64`): the baseline x86-64 target calls libm
+//! for `f64::floor`. On `mesh-field` the whole tag phase (adjacency and tags) went from about
+//! 315 ms to about 55 ms on one thread, on `layers-20k` from 75 ms to 33 ms; since then
+//! skipping neighbours in the interpenetration search (99k pairs tested, 213 now) and reading
+//! the neighbours' facings from a packed array took `Tags::build` on `mesh-field` from about
+//! 60 to 30 ms on one thread: the time had been cache misses, not instructions (163 → 152 M).
 
 use bitvec::vec::BitVec;
 use glam::DVec2;
@@ -451,7 +455,7 @@ fn tile_of(v: f64, n: usize) -> usize {
 
 impl PolygonShapes {
     /// Gathers the shapes of `scene`'s polygons for `options`, in parallel, then bins them
-    /// by tile (a counting sort in the order of [`by_left_side`]).
+    /// by tile (a counting sort in the order of their left sides).
     pub fn gather(scene: &ScreenScene, options: &TagOptions) -> Self {
         let tiles_x = (scene.width as f64 / TILE).ceil().max(1.0) as usize;
         let tiles_y = (scene.height as f64 / TILE).ceil().max(1.0) as usize;
@@ -833,9 +837,9 @@ fn unseparated_crossing(
 /// overlap with positive area and whose depth ranges meet, in no particular order but
 /// deterministically.
 ///
-/// Polygons are sorted once by their boxes' left side ([`by_left_side`]) and binned by
-/// screen tile in that order (counting sort into one array), so each tile's bin comes out
-/// sorted as a per-tile sort would leave it; each tile, in parallel, sweeps its bin, so only
+/// The polygons come sorted once by their boxes' left side ([`by_left_side`]) and binned by
+/// screen tile in that order ([`TileBins`]), so each tile's bin is sorted as a per-tile sort
+/// would leave it; each tile, in parallel, sweeps its bin, so only
 /// pairs whose boxes overlap in `x` are looked at. A pair is taken in the tile holding the
 /// least corner of the two boxes' intersection only, as in [`mark_intersections_naive`].
 fn intersection_segments(
