@@ -129,7 +129,7 @@ impl Tags {
 
     /// [`Tags::build`] from the polygons' shapes, which do not need the adjacency (so the two
     /// can be built at the same time): the edge tags, the interpenetration lines and the
-    /// marking.
+    /// marking, under the options the shapes were gathered for.
     pub fn from_shapes(
         scene: &ScreenScene,
         adjacency: &Adjacency,
