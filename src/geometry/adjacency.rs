@@ -21,45 +21,13 @@
 //! least vertex in place. Edges are then bucketed by their lower welded vertex with a counting
 //! sort and matched within each (small) bucket, reading only the vertex offsets, never the
 //! polygons. The cost is the one pass over the scene's vertex memory and the pages of the
-//! new arrays: on `mesh-field` (200k triangles, 600k vertex slots) about 25 ms against
-//! 270 ms for [`Adjacency::build_naive`], the plain twin (a hash map of values, one sort of all
-//! edge tuples) that the tests hold it to: the two are equal.
+//! new arrays: on `mesh-field` (200k triangles, 600k vertex slots) about 17–25 ms against
+//! 75 ms for [`Adjacency::build_naive`], the plain twin (std's hash map of values, one sort of
+//! all edge tuples) that the tests hold it to: the two are equal.
 
-use std::collections::HashMap as StdHashMap;
-use std::hash::{BuildHasherDefault, Hasher};
+use std::collections::HashMap;
 
 use super::{PolygonId, ScreenScene, ScreenVertex};
-
-/// A multiply–xorshift hasher for the integer keys here (vertex bits, vertex and edge ids):
-/// std's SipHash resists adversarial keys, which these are not, at several times the cost.
-/// Only the naive twin hashes.
-#[derive(Default)]
-struct IntHasher(u64);
-
-impl Hasher for IntHasher {
-    fn finish(&self) -> u64 {
-        let mut h = self.0;
-        h ^= h >> 33;
-        h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
-        h ^ (h >> 33)
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(u64::from(b));
-        }
-    }
-    fn write_u32(&mut self, v: u32) {
-        self.write_u64(u64::from(v));
-    }
-    fn write_u64(&mut self, v: u64) {
-        self.0 = (self.0.rotate_left(23) ^ v).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-    }
-    fn write_usize(&mut self, v: usize) {
-        self.write_u64(v as u64);
-    }
-}
-
-type HashMap<K, V> = StdHashMap<K, V, BuildHasherDefault<IntHasher>>;
 
 /// No polygon across this edge.
 pub const NO_NEIGHBOUR: PolygonId = PolygonId::MAX;
