@@ -1123,33 +1123,6 @@ mod tests {
         }
     }
 
-    /// A triangle through `points` with the depth plane through `z`, screen-clockwise.
-    fn triangle_with_depths(points: [DVec2; 3], z: [f64; 3]) -> ScreenPolygon {
-        let mut vertices: Vec<ScreenVertex> = points
-            .iter()
-            .zip(z)
-            .map(|(&pos, z)| ScreenVertex {
-                pos,
-                z,
-                color: glam::Vec3::ONE,
-                key: 0,
-            })
-            .collect();
-        if crate::geometry::clip::signed_area(&points) < 0.0 {
-            vertices.reverse();
-        }
-        let fit: Vec<(DVec2, f64)> = vertices.iter().map(|v| (v.pos, v.z)).collect();
-        ScreenPolygon {
-            id: 0,
-            surface: 0,
-            source: 0,
-            facing: Facing::Front,
-            depth: crate::geometry::Plane::fit(&fit),
-            color: crate::geometry::ColorPlane::constant(glam::Vec3::ONE),
-            vertices,
-        }
-    }
-
     proptest::proptest! {
         #[test]
         fn neighbours_never_cross(
@@ -1173,11 +1146,16 @@ mod tests {
             }
             let margin = 1e-3 * (b - a).length();
             proptest::prop_assume!(side(a, b, c) > margin && side(a, b, d) < -margin);
-            let one = triangle_with_depths([a, b, c], [z[0], z[1], z[2]]);
-            let other = triangle_with_depths([b, a, d], [z[1], z[0], z[3]]);
+            let mut s = ScreenScene::new(8, 8, Vec3::ZERO);
+            for (points, z) in [([a, b, c], [z[0], z[1], z[2]]), ([b, a, d], [z[1], z[0], z[3]])] {
+                let id = s.push_flat(&points, 0.5, Vec3::ONE).unwrap();
+                let fit: Vec<(DVec2, f64)> = points.into_iter().zip(z).collect();
+                s.polygons[id as usize].depth = crate::geometry::Plane::fit(&fit);
+            }
+            let (one, other) = (&s.polygons[0], &s.polygons[1]);
             let (p, q) = (one.point_vec(), other.point_vec());
-            proptest::prop_assert_eq!(crossing(&one, &other, &p, &q), None);
-            proptest::prop_assert_eq!(crossing(&other, &one, &q, &p), None);
+            proptest::prop_assert_eq!(crossing(one, other, &p, &q), None);
+            proptest::prop_assert_eq!(crossing(other, one, &q, &p), None);
         }
     }
 
