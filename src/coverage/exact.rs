@@ -443,27 +443,15 @@ mod tests {
         }
     }
 
-    /// The edge term as first written: every cut collected, then sorted (the integration
-    /// between the cuts is shared).
+    /// The edge term as first written: every cut collected, then sorted (the closed forms and
+    /// the integration between the cuts are shared).
     fn sorted_edge_term(filter: Filter, e: &EdgeBlock, c: DVec2) -> f64 {
+        let (top, bot) = match closed_form(filter, e, c) {
+            Ok(term) => return term,
+            Err(ends) => ends,
+        };
         let (knots, rule) = (&plan(filter).knots, &plan(filter).rule.0);
         let r = filter.radius();
-        let top = e.top - c;
-        let bot = e.bottom - c;
-        if bot.y <= -r || top.y >= r {
-            return 0.0;
-        }
-        let (xmin, xmax) = (top.x.min(bot.x), top.x.max(bot.x));
-        if xmax <= -r {
-            return 0.0;
-        }
-        let s = |t: f64| filter.partial_sum(t);
-        if xmin >= r {
-            return e.sign() * (s(bot.y) - s(top.y));
-        }
-        if top.x == bot.x {
-            return e.sign() * s(top.x) * (s(bot.y) - s(top.y));
-        }
         let d = bot - top;
         let t_lo = ((-r - top.y) / d.y).max(0.0);
         let t_hi = ((r - top.y) / d.y).min(1.0);
