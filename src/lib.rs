@@ -8,6 +8,7 @@
 //! [`LinearImage`](imaging::LinearImage) with [`RenderStats`](raster::RenderStats); the image
 //! is encoded (PNG through the sRGB curve, EXR linear) and measured against a reference.
 
+pub mod buffer;
 pub mod coverage;
 pub mod filter;
 pub mod geometry;

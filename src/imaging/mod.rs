@@ -13,6 +13,7 @@ pub use sheet::{Crop, SheetError, SheetOptions, contact_sheet};
 
 use glam::Vec3;
 
+use crate::buffer;
 use crate::scene::Rgb;
 
 /// A `width × height` image of linear RGB, row-major, y down.
@@ -24,12 +25,12 @@ pub struct LinearImage {
 }
 
 impl LinearImage {
-    /// An image filled with `color`.
+    /// An image filled with `color` (in parallel, [`buffer::filled`]).
     pub fn filled(width: u32, height: u32, color: Rgb) -> Self {
         Self {
             width,
             height,
-            pixels: vec![color; width as usize * height as usize],
+            pixels: buffer::filled(color, width as usize * height as usize),
         }
     }
 

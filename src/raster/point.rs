@@ -32,6 +32,7 @@ use rayon::prelude::*;
 
 use super::edges::{self, SampleLattice, ShaderInterpolator};
 use super::{RenderStats, Rendered, Renderer};
+use crate::buffer;
 use crate::filter::Filter;
 use crate::geometry::floor::floor_i64;
 use crate::geometry::{PolygonId, ScreenScene};
@@ -83,7 +84,7 @@ impl PointSampler {
         let mut stats = RenderStats::named(self.label());
         let lattice = SampleLattice::pixel_centres(scene.width, scene.height);
         let mut image = LinearImage::filled(scene.width, scene.height, scene.background);
-        let mut keys = vec![DepthKey::BACKGROUND; lattice.len()];
+        let mut keys = buffer::filled(DepthKey::BACKGROUND, lattice.len());
         let width = scene.width as usize;
         let band_rows = band_rows.max(1);
         let samples = stats.time("draw", || {

@@ -52,6 +52,7 @@ use rayon::prelude::*;
 use super::edges::{self, SampleLattice, ShaderInterpolator};
 use super::point::{BAND_ROWS, DepthKey, band_range, bin_by_band};
 use super::{RenderStats, Rendered, Renderer};
+use crate::buffer;
 use crate::filter::{DiscreteKernel, Filter};
 use crate::geometry::ScreenScene;
 use crate::imaging::LinearImage;
@@ -442,8 +443,8 @@ impl SupersampleOptions {
         let (width, height) = (scene.width, scene.height);
         let spp = self.pattern.samples_per_pixel();
         let sub_count = scene.pixel_count() * spp;
-        let mut colors = vec![scene.background; sub_count];
-        let mut keys = vec![DepthKey::BACKGROUND; sub_count];
+        let mut colors = buffer::filled(scene.background, sub_count);
+        let mut keys = buffer::filled(DepthKey::BACKGROUND, sub_count);
         let layers = self.pattern.layers(width, height);
         let band_rows = band_rows.max(1);
 

@@ -47,6 +47,7 @@ use self::store::{PixelRank, RecordId, RecordStore};
 use super::edges::{SampleLattice, walk};
 use super::point::{BAND_ROWS, band_range, bin_by_band_with};
 use super::{RenderStats, Rendered, Renderer};
+use crate::buffer;
 use crate::coverage::tiler::{FilterTiler, RowCache, dilated_pixels};
 use crate::coverage::{Coverage, CoverageMode, MaskCoverage};
 use crate::filter::Filter;
@@ -312,7 +313,7 @@ impl RecordsOptions {
         // Tag and, at the same time, the z-buffer pass: Crow's conventional tiler at every
         // pixel centre. The two are independent — the z-buffer does not read the tags, and the
         // resolve overwrites every tagged pixel — so they run concurrently.
-        let mut depth = vec![u64::MAX; pixels];
+        let mut depth = buffer::filled(u64::MAX, pixels);
         let mut image = LinearImage::filled(w, h, scene.background);
         let chunk = (band_rows as usize * w as usize).max(1);
         let (tags, tagging_bytes, rank, footprints) = stats.time("tag+samples", || {
