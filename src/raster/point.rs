@@ -83,14 +83,21 @@ impl PointSampler {
     pub fn render_banded(&self, scene: &ScreenScene, band_rows: u32) -> Rendered {
         let mut stats = RenderStats::named(self.label());
         let lattice = SampleLattice::pixel_centres(scene.width, scene.height);
-        let mut image = LinearImage::filled(scene.width, scene.height, scene.background);
-        let mut keys = buffer::filled(DepthKey::BACKGROUND, lattice.len());
         let width = scene.width as usize;
         let band_rows = band_rows.max(1);
-        let samples = stats.time("draw", || {
-            let bins = bin_by_band(scene, band_rows, 1.0);
+        let (image, keys, samples) = stats.time("draw", || {
+            // The buffers' first touch (their page faults) overlaps the binning.
+            let (bins, (mut image, mut keys)) = rayon::join(
+                || bin_by_band(scene, band_rows, 1.0),
+                || {
+                    (
+                        LinearImage::filled(scene.width, scene.height, scene.background),
+                        buffer::filled(DepthKey::BACKGROUND, lattice.len()),
+                    )
+                },
+            );
             let chunk = (band_rows as usize * width).max(1);
-            image
+            let samples = image
                 .pixels
                 .par_chunks_mut(chunk)
                 .zip(keys.par_chunks_mut(chunk))
@@ -121,7 +128,8 @@ impl PointSampler {
                     }
                     samples
                 })
-                .sum::<u64>()
+                .sum::<u64>();
+            (image, keys, samples)
         });
         stats.samples = samples;
         stats.set_bytes(
@@ -158,7 +166,7 @@ pub(crate) fn bin_by_band_with<T: Send>(
     band_rows: u32,
     margin: f64,
     of_bounds: impl Fn(DVec2, DVec2) -> T + Sync,
-) -> (Vec<Vec<u32>>, Vec<T>) {
+) -> (Vec<Vec<u32>>, Chunked<T>) {
     bin_in_order(
         scene,
         scene.polygons.len(),
@@ -190,6 +198,20 @@ pub(crate) fn bin_by_band_in(
 /// Polygons per chunk of the parallel binning.
 const BIN_CHUNK: usize = 1 << 14;
 
+/// One value per polygon, in sequence order, kept in the binning's chunks as they were made:
+/// joined into one vector they would cost a copy and its fresh pages (3 MB on `mesh-field`).
+pub(crate) struct Chunked<T> {
+    chunks: Vec<Vec<T>>,
+}
+
+impl<T> Chunked<T> {
+    /// The value of the `i`-th polygon of the sequence.
+    #[inline]
+    pub(crate) fn get(&self, i: usize) -> &T {
+        &self.chunks[i / BIN_CHUNK][i % BIN_CHUNK]
+    }
+}
+
 /// Bins the polygons `at(0), …, at(n − 1)`: fixed chunks of the sequence are binned in
 /// parallel and each band's lists are joined in chunk order, so every band lists its polygons
 /// in sequence order whatever the thread count. Also returns `of_bounds` of each one's
@@ -201,7 +223,7 @@ fn bin_in_order<T: Send>(
     band_rows: u32,
     margin: f64,
     of_bounds: impl Fn(DVec2, DVec2) -> T + Sync,
-) -> (Vec<Vec<u32>>, Vec<T>) {
+) -> (Vec<Vec<u32>>, Chunked<T>) {
     let band_rows = band_rows.max(1);
     let count = scene.height.div_ceil(band_rows) as usize;
     let last = i64::from(scene.height) - 1;
@@ -238,11 +260,7 @@ fn bin_in_order<T: Send>(
             bin
         })
         .collect();
-    let mut all = Vec::with_capacity(n);
-    for m in mapped {
-        all.extend(m);
-    }
-    (bins, all)
+    (bins, Chunked { chunks: mapped })
 }
 
 #[cfg(test)]

@@ -45,7 +45,7 @@ use self::geometry::{FragmentGeometry, GeometryScratch, edge_planes};
 use self::resolve::{SampleWeights, Scratch};
 use self::store::{PixelRank, RecordId, RecordStore};
 use super::edges::{SampleLattice, walk};
-use super::point::{BAND_ROWS, band_range, bin_by_band_with};
+use super::point::{BAND_ROWS, Chunked, band_range, bin_by_band_with};
 use super::{RenderStats, Rendered, Renderer};
 use crate::buffer;
 use crate::coverage::tiler::{FilterTiler, RowCache, dilated_pixels};
@@ -313,66 +313,68 @@ impl RecordsOptions {
         // Tag and, at the same time, the z-buffer pass: Crow's conventional tiler at every
         // pixel centre. The two are independent — the z-buffer does not read the tags, and the
         // resolve overwrites every tagged pixel — so they run concurrently.
-        let mut depth = buffer::filled(u64::MAX, pixels);
-        let mut image = LinearImage::filled(w, h, scene.background);
         let chunk = (band_rows as usize * w as usize).max(1);
-        let (tags, tagging_bytes, rank, footprints) = stats.time("tag+samples", || {
-            let (bins, rects) = bin_by_band_with(scene, band_rows, r + 1.0, |lo, hi| {
-                [
-                    dilated_pixels(lo.x, hi.x, r, w),
-                    dilated_pixels(lo.y, hi.y, r, h),
-                ]
-            });
-            let (tagged, ()) = rayon::join(
-                || {
-                    let (tags, tagging_bytes) = if self.tagging {
-                        // The adjacency is serial; the shapes, which do not need it, are
-                        // gathered at the same time.
-                        let (adjacency, shapes) = rayon::join(
-                            || Adjacency::build(scene),
-                            || PolygonShapes::gather(scene, &self.tags),
-                        );
-                        (
-                            Tags::from_shapes(scene, &adjacency, &shapes, r),
-                            adjacency.bytes() + shapes.bytes(),
-                        )
-                    } else {
-                        (Tags::everything(scene), 0)
-                    };
-                    let rank = PixelRank::new(&tags.pixels);
-                    // Which polygons of each band reach its tagged pixels.
-                    let blocks = TaggedBlocks::new(&rank, w, h);
-                    let footprints: Vec<Vec<u32>> = bins
-                        .par_iter()
-                        .enumerate()
-                        .map(|(b, polygons)| {
-                            footprint_polygons(
-                                scene,
-                                &rank,
-                                &blocks,
-                                &rects,
-                                band_range(b, band_rows, h),
-                                polygons,
+        let ((tags, tagging_bytes, rank, footprints), (mut image, depth)) =
+            stats.time("tag+samples", || {
+                let (bins, rects) = bin_by_band_with(scene, band_rows, r + 1.0, |lo, hi| {
+                    [
+                        dilated_pixels(lo.x, hi.x, r, w),
+                        dilated_pixels(lo.y, hi.y, r, h),
+                    ]
+                });
+                rayon::join(
+                    || {
+                        let (tags, tagging_bytes) = if self.tagging {
+                            // The adjacency is serial; the shapes, which do not need it, are
+                            // gathered at the same time.
+                            let (adjacency, shapes) = rayon::join(
+                                || Adjacency::build(scene),
+                                || PolygonShapes::gather(scene, &self.tags),
+                            );
+                            (
+                                Tags::from_shapes(scene, &adjacency, &shapes, r),
+                                adjacency.bytes() + shapes.bytes(),
                             )
-                        })
-                        .collect();
-                    (tags, tagging_bytes, rank, footprints)
-                },
-                || {
-                    image
-                        .pixels
-                        .par_chunks_mut(chunk)
-                        .zip(depth.par_chunks_mut(chunk))
-                        .zip(bins.par_iter())
-                        .enumerate()
-                        .for_each(|(b, ((color, depth), polygons))| {
-                            let rows = band_range(b, band_rows, h);
-                            draw_samples(scene, rows, polygons, color, depth);
-                        });
-                },
-            );
-            tagged
-        });
+                        } else {
+                            (Tags::everything(scene), 0)
+                        };
+                        let rank = PixelRank::new(&tags.pixels);
+                        // Which polygons of each band reach its tagged pixels.
+                        let blocks = TaggedBlocks::new(&rank, w, h);
+                        let footprints: Vec<Vec<u32>> = bins
+                            .par_iter()
+                            .enumerate()
+                            .map(|(b, polygons)| {
+                                footprint_polygons(
+                                    scene,
+                                    &rank,
+                                    &blocks,
+                                    &rects,
+                                    band_range(b, band_rows, h),
+                                    polygons,
+                                )
+                            })
+                            .collect();
+                        (tags, tagging_bytes, rank, footprints)
+                    },
+                    || {
+                        // The buffers' first touch (their page faults) overlaps the tagging too.
+                        let mut depth = buffer::filled(u64::MAX, pixels);
+                        let mut image = LinearImage::filled(w, h, scene.background);
+                        image
+                            .pixels
+                            .par_chunks_mut(chunk)
+                            .zip(depth.par_chunks_mut(chunk))
+                            .zip(bins.par_iter())
+                            .enumerate()
+                            .for_each(|(b, ((color, depth), polygons))| {
+                                let rows = band_range(b, band_rows, h);
+                                draw_samples(scene, rows, polygons, color, depth);
+                            });
+                        (image, depth)
+                    },
+                )
+            });
         stats.tagged_pixels = rank.count() as u64;
         let full_mask = masks.full_mask();
 
@@ -870,7 +872,7 @@ fn footprint_polygons(
     scene: &ScreenScene,
     rank: &PixelRank,
     blocks: &TaggedBlocks,
-    rects: &[[Range<u32>; 2]],
+    rects: &Chunked<[Range<u32>; 2]>,
     rows: Range<u32>,
     polygons: &[u32],
 ) -> Vec<u32> {
@@ -882,7 +884,7 @@ fn footprint_polygons(
         .iter()
         .copied()
         .filter(|&k| {
-            let [columns, ys] = &rects[k as usize];
+            let [columns, ys] = rects.get(k as usize);
             let ys = ys.start.max(rows.start)..ys.end.min(rows.end);
             blocks.any_in(ys.clone(), columns.clone())
                 && rank.any_in(ys, columns.clone(), scene.width)
