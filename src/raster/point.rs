@@ -23,7 +23,9 @@
 //!
 //! Stats: `samples` counts depth tests (samples covered by some polygon, summed over polygons);
 //! `bytes` is the colour buffer (12 bytes per pixel, it is the output image) plus the key
-//! buffer (8 bytes per pixel); one phase, `draw`.
+//! buffer (8 bytes per pixel); one phase, `draw`, which includes filling the two buffers
+//! (in parallel, at the same time as the binning: their first touch is a page fault per 4 KiB,
+//! [`crate::buffer`]).
 
 use std::ops::Range;
 

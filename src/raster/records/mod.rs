@@ -7,7 +7,8 @@
 //! parallel):
 //! 1. **tag+samples** — the adjacent-polygon list and edge/pixel tags (`geometry::tagging`),
 //!    and at the same time (the two are independent) Crow's conventional tiler into the
-//!    z-buffer at every pixel centre; the resolve overwrites the tagged pixels;
+//!    z-buffer at every pixel centre, whose buffers are filled in this phase too (their page
+//!    faults overlap the tagging); the resolve overwrites the tagged pixels;
 //! 2. **cull** — for every tagged pixel, the least far depth of a polygon that covers its whole
 //!    footprint (the interior run of Crow's filtering tiler);
 //! 3. **count** — visible candidate fragments per record, so that every record gets exactly
