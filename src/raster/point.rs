@@ -271,6 +271,24 @@ mod tests {
     use glam::Vec3;
 
     #[test]
+    fn per_polygon_values_survive_the_chunks_in_order() {
+        // More polygons than two chunks, each a small square at its own place.
+        let n = 2 * BIN_CHUNK + 5;
+        let mut scene = ScreenScene::new(300, 300, Vec3::ZERO);
+        for k in 0..n {
+            let (x, y) = ((k % 290) as f64, ((k / 290) % 290) as f64);
+            let pts = [(x, y), (x + 2.0, y), (x + 2.0, y + 2.0), (x, y + 2.0)];
+            scene.push_flat(&pts.map(|(x, y)| DVec2::new(x, y)), 0.5, Vec3::ONE);
+        }
+        assert_eq!(scene.polygons.len(), n);
+        let (bins, lows) = bin_by_band_with(&scene, 64, 1.0, |lo, _| lo);
+        for (k, poly) in scene.polygons.iter().enumerate() {
+            assert_eq!(*lows.get(k), poly.bounds().0, "polygon {k}");
+        }
+        assert_eq!(bins, bin_by_band(&scene, 64, 1.0));
+    }
+
+    #[test]
     fn keys_order_by_depth_then_id() {
         assert!(DepthKey::new(0.25, 9) < DepthKey::new(0.5, 0));
         assert!(DepthKey::new(0.5, 1) < DepthKey::new(0.5, 2));
