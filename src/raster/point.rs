@@ -23,9 +23,8 @@
 //!
 //! Stats: `samples` counts depth tests (samples covered by some polygon, summed over polygons);
 //! `bytes` is the colour buffer (12 bytes per pixel, it is the output image) plus the key
-//! buffer (8 bytes per pixel); one phase, `draw`, which includes filling the two buffers
-//! (in parallel, at the same time as the binning: their first touch is a page fault per 4 KiB,
-//! [`crate::buffer`]).
+//! buffer (8 bytes per pixel); one phase, `draw`, which includes filling the two buffers (in
+//! parallel: their first touch is a page fault per 4 KiB, [`crate::buffer`]).
 
 use std::ops::Range;
 
@@ -88,16 +87,9 @@ impl PointSampler {
         let width = scene.width as usize;
         let band_rows = band_rows.max(1);
         let (image, keys, samples) = stats.time("draw", || {
-            // The buffers' first touch (their page faults) overlaps the binning.
-            let (bins, (mut image, mut keys)) = rayon::join(
-                || bin_by_band(scene, band_rows, 1.0),
-                || {
-                    (
-                        LinearImage::filled(scene.width, scene.height, scene.background),
-                        buffer::filled(DepthKey::BACKGROUND, lattice.len()),
-                    )
-                },
-            );
+            let mut image = LinearImage::filled(scene.width, scene.height, scene.background);
+            let mut keys = buffer::filled(DepthKey::BACKGROUND, lattice.len());
+            let bins = bin_by_band(scene, band_rows, 1.0);
             let chunk = (band_rows as usize * width).max(1);
             let samples = image
                 .pixels
