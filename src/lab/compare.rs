@@ -9,6 +9,7 @@
 //! when it is not listed its time appears only as the baseline in the table's footer.
 
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 use serde::Serialize;
 
@@ -18,9 +19,9 @@ use crate::imaging::LinearImage;
 use crate::imaging::encode::write_image;
 use crate::imaging::sheet::{Crop, SheetOptions, contact_sheet};
 use crate::metrics::{ErrorReport, luminance};
-use crate::raster::Method;
+use crate::raster::{Method, Rendered};
 
-use super::measure::{from_report, seam_region, spread, time_renders};
+use super::measure::{from_report, paired_ratio, seam_region, spread, time_renders, time_rounds};
 use super::table::{measurements_csv, sig3, text_table};
 use super::{LabError, Measurement, create_dir, file_stem, reference_method, write_text};
 
@@ -69,22 +70,27 @@ pub fn compare(
     let ref_image = ref_render.image.clone();
 
     let point_listed = options.methods.contains(&Method::Point);
-    let point_median_s = if point_listed {
-        0.0 // filled in below from point's own row
-    } else {
-        spread(&time_renders(&Method::Point, screen, filter, options.repeats).1).0
-    };
-
     let seam = seam_region(scene, screen, filter);
-    let mut renders = Vec::new();
-    for m in &options.methods {
-        let (r, times) = time_renders(m, screen, filter, options.repeats);
-        renders.push((m, r, times));
+    // Every method and `point` in interleaved rounds, so that their ratios come from the same
+    // moments of the machine.
+    let mut timed: Vec<&Method> = options.methods.iter().collect();
+    if !point_listed {
+        timed.push(&Method::Point);
     }
-    let point_median_s = renders
+    let mut renders: Vec<(&Method, Rendered, Vec<Duration>)> = timed
+        .iter()
+        .zip(time_rounds(&timed, screen, filter, options.repeats))
+        .map(|(&m, (r, t))| (m, r, t))
+        .collect();
+    let point_times = renders
         .iter()
         .find(|(m, _, _)| **m == Method::Point)
-        .map_or(point_median_s, |(_, _, t)| spread(t).0);
+        .map(|(_, _, t)| t.clone())
+        .expect("point is timed");
+    if !point_listed {
+        renders.pop();
+    }
+    let point_median_s = spread(&point_times).0;
 
     let mut rows = Vec::new();
     let mut images = Vec::new();
@@ -114,6 +120,11 @@ pub fn compare(
             &report,
         ));
         images.push(r.image.clone());
+    }
+    // The methods' times relative to point's in the same rounds (the reference, rendered once
+    // outside them, keeps the ratio of the medians).
+    for (row, (_, _, times)) in rows.iter_mut().zip(&renders) {
+        row.time_vs_point = paired_ratio(times, &point_times);
     }
     let side = (screen.width.min(screen.height) / 4).clamp(4, 32);
     Ok(Comparison {

@@ -75,20 +75,59 @@ pub fn time_renders(
     filter: Filter,
     repeats: usize,
 ) -> (Rendered, Vec<Duration>) {
-    let mut times = Vec::with_capacity(repeats.max(1));
-    let mut last = None;
+    let mut timed = time_rounds(&[method], screen, filter, repeats);
+    timed.pop().expect("one method")
+}
+
+/// Renders each of `methods` `repeats` times (at least once) in interleaved rounds — every
+/// method once per round, in order — so that a drift of the machine's speed falls on every
+/// method alike. Returns each method's last render and its wall times, round by round.
+pub fn time_rounds(
+    methods: &[&Method],
+    screen: &ScreenScene,
+    filter: Filter,
+    repeats: usize,
+) -> Vec<(Rendered, Vec<Duration>)> {
+    let mut out: Vec<(Option<Rendered>, Vec<Duration>)> = methods
+        .iter()
+        .map(|_| (None, Vec::with_capacity(repeats.max(1))))
+        .collect();
     for _ in 0..repeats.max(1) {
-        let start = Instant::now();
-        let r = method.render(screen, filter);
-        times.push(start.elapsed());
-        last = Some(r);
+        for (method, (last, times)) in methods.iter().zip(&mut out) {
+            // The previous render is freed first, as a long-running caller would.
+            *last = None;
+            let start = Instant::now();
+            let r = method.render(screen, filter);
+            times.push(start.elapsed());
+            *last = Some(r);
+        }
     }
-    (last.expect("at least one render"), times)
+    out.into_iter()
+        .map(|(last, times)| (last.expect("at least one round"), times))
+        .collect()
+}
+
+/// The median over rounds of `times[k] / baseline[k]`: the time relative to a baseline
+/// measured in the same rounds ([`time_rounds`]); NaN without rounds or with a zero baseline.
+pub fn paired_ratio(times: &[Duration], baseline: &[Duration]) -> f64 {
+    if times.is_empty() || times.len() != baseline.len() || baseline.iter().any(Duration::is_zero) {
+        return f64::NAN;
+    }
+    let ratios = times
+        .iter()
+        .zip(baseline)
+        .map(|(t, b)| t.as_secs_f64() / b.as_secs_f64())
+        .collect();
+    median_min_max(ratios).0
 }
 
 /// Median, min and max of `times`, in seconds (0 for none).
 pub fn spread(times: &[Duration]) -> (f64, f64, f64) {
-    let mut s: Vec<f64> = times.iter().map(Duration::as_secs_f64).collect();
+    median_min_max(times.iter().map(Duration::as_secs_f64).collect())
+}
+
+/// Median, min and max of `s` (0 for none).
+fn median_min_max(mut s: Vec<f64>) -> (f64, f64, f64) {
     if s.is_empty() {
         return (0.0, 0.0, 0.0);
     }
@@ -254,6 +293,41 @@ mod tests {
             (0.0025, 0.001, 0.004)
         );
         assert_eq!(spread(&[]), (0.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn paired_ratio_is_the_median_of_the_rounds_ratios() {
+        let ms = |v: u64| Duration::from_millis(v);
+        // Ratios 2, 4 and 3; the ratio of the medians (4 ms / 1 ms) would say 4.
+        let times = [ms(2), ms(4), ms(6)];
+        assert_eq!(paired_ratio(&times, &[ms(1), ms(1), ms(2)]), 3.0);
+        assert_eq!(paired_ratio(&times, &times), 1.0);
+        assert!(paired_ratio(&times, &[ms(1), ms(1)]).is_nan());
+        assert!(paired_ratio(&times, &[ms(1), ms(0), ms(1)]).is_nan());
+        assert!(paired_ratio(&[], &[]).is_nan());
+    }
+
+    #[test]
+    fn rounds_time_every_method_each_round_and_keep_its_last_render() {
+        let mut scene = ScreenScene::new(8, 8, glam::Vec3::ZERO);
+        scene.push_flat(
+            &crate::geometry::clip::rect(1.3, 1.3, 6.6, 6.2),
+            0.5,
+            glam::Vec3::ONE,
+        );
+        let methods = [Method::Point, "records".parse::<Method>().unwrap()];
+        let timed = time_rounds(&[&methods[0], &methods[1]], &scene, Filter::Box, 3);
+        assert_eq!(timed.len(), 2);
+        for ((rendered, times), m) in timed.iter().zip(&methods) {
+            assert_eq!(times.len(), 3);
+            assert_eq!(rendered.image, m.render(&scene, Filter::Box).image);
+        }
+        assert_eq!(
+            time_rounds(&[&methods[0]], &scene, Filter::Box, 0)[0]
+                .1
+                .len(),
+            1
+        );
     }
 
     #[test]
