@@ -1,8 +1,9 @@
 //! The scaling study (issue 9, item 4): the power-law fit is exact on exact power laws; the
 //! triangle-count scenes have the triangles asked for at any size, and `mesh-field` is the
 //! same scene built through them; a quick study writes its files with sane figures — `point`
-//! holds a plain 20 B/px z-buffer, and records' memory above it follows the tagged pixels, not
-//! the image area; the CLI runs the quick preset and fails cleanly on bad input.
+//! holds less than a plain 20 B/px z-buffer (its image and one band of keys per thread), and
+//! records' memory above the plain z-buffer follows the tagged pixels, not the image area; the
+//! CLI runs the quick preset and fails cleanly on bad input.
 
 use std::process::Command;
 
@@ -166,9 +167,11 @@ fn a_quick_study_writes_sane_files_and_records_memory_follows_the_tagged_pixels(
         let got = r["triangles"].as_f64().unwrap();
         assert!((got / asked - 1.0).abs() < 0.25, "{r}");
         assert!(r["phases"].as_array().is_some());
+        assert_eq!(r["zbuffer_bytes"].as_u64(), Some(20 * w * h), "{r}");
         if r["spec"] == point.as_str() {
-            assert_eq!(r["bytes_per_pixel"].as_f64(), Some(20.0), "{r}");
-            assert_eq!(r["bytes"].as_u64(), r["zbuffer_bytes"].as_u64());
+            // The 12-byte colour of every pixel, and 8-byte keys for one band per thread.
+            let b = r["bytes_per_pixel"].as_f64().unwrap();
+            assert!((12.0..=20.0).contains(&b), "{r}");
         }
     }
     assert_eq!(json["fits"].as_array().unwrap().len(), 6);
@@ -210,7 +213,9 @@ fn a_quick_study_writes_sane_files_and_records_memory_follows_the_tagged_pixels(
         }
     }
     // Over the resolution study the tagged fraction shrinks, and with it records' bytes per
-    // pixel: total bytes grow more slowly than the pixels, the z-buffer's exactly with them.
+    // pixel: total bytes grow more slowly than the pixels. Point's hold 12 to 20 B/px (its
+    // image, and keys for at most one band per thread), so over the study's 16× of pixels
+    // their exponent is at least 1 + ln(12/20) / ln 16 ≈ 0.82, and at most 1.
     let fit = |spec: &str| {
         result
             .fits
@@ -219,7 +224,11 @@ fn a_quick_study_writes_sane_files_and_records_memory_follows_the_tagged_pixels(
             .and_then(|f| f.bytes)
             .unwrap()
     };
-    assert!((fit(point).exponent - 1.0).abs() < 1e-9, "{:?}", fit(point));
+    assert!(
+        (0.8..=1.0 + 1e-9).contains(&fit(point).exponent),
+        "{:?}",
+        fit(point)
+    );
     assert!(fit(records).exponent < 0.9, "{:?}", fit(records));
     assert!(
         (fit(untagged).exponent - 1.0).abs() < 0.1,

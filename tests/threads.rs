@@ -118,7 +118,9 @@ fn naive_point(scene: &ScreenScene) -> LinearImage {
 #[test]
 fn point_is_bit_identical_for_any_threads_and_bands() {
     for (name, s) in scenes() {
-        let drawn = check(&format!("point {name}"), |b| {
+        // Bytes include one band of scratch keys per thread: not compared.
+        let counters = |r: &Rendered| vec![r.stats.samples, r.stats.segments];
+        let drawn = check_counting(&format!("point {name}"), counters, |b| {
             PointSampler.render_banded(&s, b)
         });
         assert!(drawn > 0, "{name}: nothing drawn");

@@ -16,8 +16,8 @@
 //! 0 no growth; the fit's `r²` says how well one power law describes the points.
 //!
 //! Memory of records follows the tagged pixels, not `W × H × K`: every row carries the bytes a
-//! method holds beyond `point`'s plain z-buffer on the same scene, per tagged pixel
-//! ([`ScalingRow::bytes_above_zbuffer_per_tagged`]).
+//! method holds beyond a plain colour + depth z-buffer of the same size
+//! ([`plain_zbuffer_bytes`]), per tagged pixel ([`ScalingRow::bytes_above_zbuffer_per_tagged`]).
 
 use std::path::{Path, PathBuf};
 
@@ -26,6 +26,7 @@ use serde::Serialize;
 
 use crate::filter::Filter;
 use crate::geometry::{ScreenScene, project};
+use crate::raster::point::plain_zbuffer_bytes;
 use crate::raster::{Method, Phase, check_image_size};
 use crate::scene::Scene;
 use crate::scene::patterns::bench;
@@ -116,7 +117,7 @@ impl Study {
 /// What a scaling study runs.
 #[derive(Clone, Debug)]
 pub struct ScalingOptions {
-    /// Methods, in table order. `point` is rendered as the z-buffer baseline either way.
+    /// Methods, in table order.
     pub methods: Vec<Method>,
     pub filter: Filter,
     /// Triangle counts of the triangles study (none: the study is skipped).
@@ -172,11 +173,9 @@ impl ScalingOptions {
         tri.chain(res).collect()
     }
 
-    /// Renders the study makes (for a progress bar's length): per scene, the methods and
-    /// `point` if it is not listed.
+    /// Render sets the study makes (for a progress bar's length): per scene, the methods.
     pub fn render_count(&self) -> u64 {
-        let per = self.methods.len() + usize::from(!self.methods.contains(&Method::Point));
-        (self.points().len() * per) as u64
+        (self.points().len() * self.methods.len()) as u64
     }
 }
 
@@ -212,7 +211,7 @@ pub struct ScalingRow {
     pub tagged_pixels: u64,
     /// `tagged_pixels / pixels`.
     pub tagged_fraction: f64,
-    /// Bytes of `point` (a colour + depth z-buffer) on the same scene.
+    /// Bytes of a plain colour + depth z-buffer of the same size ([`plain_zbuffer_bytes`]).
     pub zbuffer_bytes: u64,
     /// Bytes of the record store alone (`RenderStats::record_bytes`; 0 for other methods).
     pub record_bytes: u64,
@@ -340,26 +339,13 @@ pub fn run(options: &ScalingOptions, progress: &ProgressBar) -> Result<ScalingRe
         let where_ = format!("{} {w}x{h} {} triangles", study.name(), sig3(asked));
         progress.set_message(format!("{where_}: building"));
         let screen = project(&scaling_scene(w, h, asked), w, h);
-        let zbuffer_bytes = if options.methods.contains(&Method::Point) {
-            None
-        } else {
-            progress.set_message(format!("{where_}: point (baseline)"));
-            let (r, _) = time_renders(&Method::Point, &screen, filter, 1);
-            progress.inc(1);
-            Some(r.stats.bytes)
-        };
         let first = rows.len();
         for m in &options.methods {
             progress.set_message(format!("{where_}: {}", short_spec(&m.spec())));
             rows.push(row(study, m, &screen, filter, asked, repeats));
             progress.inc(1);
         }
-        let zbuffer_bytes = zbuffer_bytes.unwrap_or_else(|| {
-            rows[first..]
-                .iter()
-                .find(|r| r.spec == Method::Point.spec())
-                .map_or(0, |r| r.bytes)
-        });
+        let zbuffer_bytes = plain_zbuffer_bytes(screen.pixel_count()) as u64;
         for r in &mut rows[first..] {
             r.zbuffer_bytes = zbuffer_bytes;
             r.bytes_above_zbuffer_per_tagged = (r.tagged_pixels > 0)
@@ -828,7 +814,7 @@ mod tests {
         assert_eq!(p[0], (Study::Triangles, 320, 180, 1000.0));
         assert_eq!(p.last().unwrap().0, Study::Resolution);
         assert_eq!(o.render_count(), p.len() as u64);
-        let o = ScalingOptions::quick(vec![Method::Priority(Default::default())]);
+        let o = ScalingOptions::quick(vec![Method::Point, Method::Priority(Default::default())]);
         assert_eq!(o.render_count(), 2 * p.len() as u64);
     }
 }

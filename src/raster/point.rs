@@ -15,16 +15,19 @@
 //!
 //! **Parallel bands.** The image is cut into fixed bands of [`BAND_ROWS`] pixel rows. Polygons
 //! are first binned by the bands their vertical extent reaches; then the bands are drawn in
-//! parallel (rayon), each into its own rows of the image and the key buffer, walking each of
+//! parallel (rayon), each into its own rows of the image and its scratch keys, walking each of
 //! its polygons over the whole lattice — the same edge blocks, so the same spans, as an
 //! unbanded walk — and keeping the spans of its own rows. A sample's value and its depth test
 //! do not depend on the band, the order or the thread, so the image is bit-identical for any
 //! thread count and for any band height ([`PointSampler::render_banded`]).
 //!
 //! Stats: `samples` counts depth tests (samples covered by some polygon, summed over polygons);
-//! `bytes` is the colour buffer (12 bytes per pixel, it is the output image) plus the key
-//! buffer (8 bytes per pixel); one phase, `draw`, which includes filling the two buffers (in
-//! parallel: their first touch is a page fault per 4 KiB, [`crate::buffer`]).
+//! `bytes` is the colour buffer (12 bytes per pixel, it is the output image) plus one band of
+//! keys (8 bytes per pixel of a band) for each thread drawing: a band's keys are needed only
+//! while it is drawn, so each band is drawn into reused scratch rows instead of a whole-image
+//! key buffer, whose fresh pages (a page fault per 4 KiB, [`crate::buffer`]) cost more than
+//! the writes to them. One phase, `draw`, which includes filling the colour buffer (in
+//! parallel).
 
 use std::ops::Range;
 
@@ -33,7 +36,6 @@ use rayon::prelude::*;
 
 use super::edges::{self, SampleLattice, ShaderInterpolator};
 use super::{RenderStats, Rendered, Renderer};
-use crate::buffer;
 use crate::filter::Filter;
 use crate::geometry::floor::floor_i64;
 use crate::geometry::{PolygonId, ScreenScene};
@@ -80,26 +82,27 @@ impl Renderer for PointSampler {
 
 impl PointSampler {
     /// [`Renderer::render`] with bands of `band_rows` pixel rows (at least 1); the image and
-    /// the stats other than times do not depend on `band_rows` or on the thread count.
+    /// the stats other than times and bytes (one band of scratch keys per thread) do not
+    /// depend on `band_rows` or on the thread count.
     pub fn render_banded(&self, scene: &ScreenScene, band_rows: u32) -> Rendered {
         let mut stats = RenderStats::named(self.label());
         let lattice = SampleLattice::pixel_centres(scene.width, scene.height);
         let width = scene.width as usize;
         let band_rows = band_rows.max(1);
-        let (image, keys, samples) = stats.time("draw", || {
+        let chunk = (band_rows as usize * width).max(1);
+        let (image, samples) = stats.time("draw", || {
             let mut image = LinearImage::filled(scene.width, scene.height, scene.background);
-            let mut keys = buffer::filled(DepthKey::BACKGROUND, lattice.len());
             let bins = bin_by_band(scene, band_rows, 1.0);
-            let chunk = (band_rows as usize * width).max(1);
             let samples = image
                 .pixels
                 .par_chunks_mut(chunk)
-                .zip(keys.par_chunks_mut(chunk))
                 .zip(bins.par_iter())
                 .enumerate()
-                .map(|(band, ((pixels, keys), polys))| {
+                .map_init(Vec::new, |keys, (band, (pixels, polys))| {
                     let rows = band_range(band, band_rows, scene.height);
                     let first = rows.start as usize * width;
+                    keys.clear();
+                    keys.resize(pixels.len(), DepthKey::BACKGROUND);
                     let mut samples = 0u64;
                     for &k in polys {
                         let poly = &scene.polygons[k as usize];
@@ -123,15 +126,28 @@ impl PointSampler {
                     samples
                 })
                 .sum::<u64>();
-            (image, keys, samples)
+            (image, samples)
         });
         stats.samples = samples;
         stats.set_bytes(
-            image.bytes() + keys.len() * std::mem::size_of::<DepthKey>(),
+            image.bytes() + band_scratch_bytes::<DepthKey>(scene, chunk),
             scene.pixel_count(),
         );
         Rendered { image, stats }
     }
+}
+
+/// Bytes of a plain z-buffer of `pixels` pixels: a colour (12 bytes) and a [`DepthKey`] (8)
+/// per pixel — the baseline that methods' memory is measured against.
+pub fn plain_zbuffer_bytes(pixels: usize) -> usize {
+    pixels * (std::mem::size_of::<crate::scene::Rgb>() + std::mem::size_of::<DepthKey>())
+}
+
+/// Bytes of the per-band scratch of `T` per pixel that a banded pass with bands of `chunk`
+/// pixels holds at once: one band's worth on each thread, and never more than the image's.
+pub(crate) fn band_scratch_bytes<T>(scene: &ScreenScene, chunk: usize) -> usize {
+    let pixels = scene.pixel_count();
+    pixels.min(chunk.saturating_mul(rayon::current_num_threads())) * std::mem::size_of::<T>()
 }
 
 /// Pixel rows per band of the banded renderers (point, supersample, scanline). Fixed, so that

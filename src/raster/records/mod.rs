@@ -7,8 +7,10 @@
 //! parallel):
 //! 1. **tag+samples** — the adjacent-polygon list and edge/pixel tags (`geometry::tagging`),
 //!    and at the same time (the two are independent) Crow's conventional tiler into the
-//!    z-buffer at every pixel centre, whose buffers are filled in this phase too (their page
-//!    faults overlap the tagging); the resolve overwrites the tagged pixels;
+//!    z-buffer at every pixel centre, whose image is filled in this phase too (its page faults
+//!    overlap the tagging); each band's depths live in scratch rows while it is drawn, and
+//!    only its samples' polygons are kept (the count pass reads them); the resolve overwrites
+//!    the tagged pixels;
 //! 2. **cull** — for every tagged pixel, the least far depth of a polygon that covers its whole
 //!    footprint (the interior run of Crow's filtering tiler);
 //! 3. **count** — visible candidate fragments per record, so that every record gets exactly
@@ -46,9 +48,8 @@ use self::geometry::{FragmentGeometry, GeometryScratch, edge_planes};
 use self::resolve::{SampleWeights, Scratch};
 use self::store::{PixelRank, RecordId, RecordStore};
 use super::edges::{SampleLattice, walk};
-use super::point::{BAND_ROWS, Chunked, band_range, bin_by_band_with};
+use super::point::{BAND_ROWS, Chunked, band_range, band_scratch_bytes, bin_by_band_with};
 use super::{RenderStats, Rendered, Renderer};
-use crate::buffer;
 use crate::coverage::tiler::{FilterTiler, RowCache, dilated_pixels};
 use crate::coverage::{Coverage, CoverageMode, MaskCoverage};
 use crate::filter::Filter;
@@ -315,7 +316,7 @@ impl RecordsOptions {
         // pixel centre. The two are independent — the z-buffer does not read the tags, and the
         // resolve overwrites every tagged pixel — so they run concurrently.
         let chunk = (band_rows as usize * w as usize).max(1);
-        let ((tags, tagging_bytes, rank, footprints), (mut image, depth)) =
+        let ((tags, tagging_bytes, rank, footprints), (mut image, sampled)) =
             stats.time("tag+samples", || {
                 let (bins, rects) = bin_by_band_with(scene, band_rows, r + 1.0, |lo, hi| {
                     [
@@ -360,19 +361,27 @@ impl RecordsOptions {
                     },
                     || {
                         // The buffers' first touch (their page faults) overlaps the tagging too.
-                        let mut depth = buffer::filled(u64::MAX, pixels);
+                        // The depths are needed only while a band is drawn, so each band is
+                        // drawn into scratch rows and keeps only its samples' polygons: a
+                        // fresh page costs more than the writes to it.
+                        let mut sampled = vec![0u32; pixels];
                         let mut image = LinearImage::filled(w, h, scene.background);
                         image
                             .pixels
                             .par_chunks_mut(chunk)
-                            .zip(depth.par_chunks_mut(chunk))
+                            .zip(sampled.par_chunks_mut(chunk))
                             .zip(bins.par_iter())
                             .enumerate()
-                            .for_each(|(b, ((color, depth), polygons))| {
+                            .for_each_init(Vec::new, |depth, (b, ((color, sampled), polygons))| {
                                 let rows = band_range(b, band_rows, h);
+                                depth.clear();
+                                depth.resize(color.len(), u64::MAX);
                                 draw_samples(scene, rows, polygons, color, depth);
+                                for (id, entry) in sampled.iter_mut().zip(depth.iter()) {
+                                    *id = *entry as u32;
+                                }
                             });
-                        (image, depth)
+                        (image, sampled)
                     },
                 )
             });
@@ -409,11 +418,15 @@ impl RecordsOptions {
                 .par_iter()
                 .map(|&k| PolygonSetup::new(&scene.polygons[k as usize], self.depth, r, geometric))
                 .collect();
-            let shared = Shared::new(scene, &depth, &rank, &setups, &setup_of, &masks, &full_mask);
+            let shared = Shared::new(
+                scene, &sampled, &rank, &setups, &setup_of, &masks, &full_mask,
+            );
             bands.par_iter_mut().for_each(|band| band.cull(&shared));
             (bands, setups, setup_of)
         });
-        let shared = Shared::new(scene, &depth, &rank, &setups, &setup_of, &masks, &full_mask);
+        let shared = Shared::new(
+            scene, &sampled, &rank, &setups, &setup_of, &masks, &full_mask,
+        );
 
         // Count: visible candidates per record, then exactly that many slots (at most K).
         stats.time("count", || {
@@ -453,7 +466,8 @@ impl RecordsOptions {
         stats.samples = (pixels as u64).saturating_sub(stats.tagged_pixels);
         stats.record_bytes = bands.iter().map(|b| b.store.bytes() as u64).sum();
         stats.set_bytes(
-            std::mem::size_of_val(depth.as_slice())
+            std::mem::size_of_val(sampled.as_slice())
+                + band_scratch_bytes::<u64>(scene, chunk)
                 + image.bytes()
                 + tags.bytes()
                 + rank.bytes()
@@ -474,9 +488,9 @@ const NO_SETUP: u32 = u32::MAX;
 /// tagged pixels.
 struct Shared<'a> {
     scene: &'a ScreenScene,
-    /// The z-buffer: per pixel, the sample's depth bits above its polygon's index
-    /// ([`draw_samples`]).
-    samples: &'a [u64],
+    /// The z-buffer's samples: per pixel, the index of the polygon sampled there ([`u32::MAX`]:
+    /// none; [`draw_samples`]).
+    samples: &'a [u32],
     rank: &'a PixelRank,
     setups: &'a [PolygonSetup],
     setup_of: &'a [u32],
@@ -489,7 +503,7 @@ impl<'a> Shared<'a> {
     /// The footprint radius is the masks' (the filter's).
     fn new(
         scene: &'a ScreenScene,
-        samples: &'a [u64],
+        samples: &'a [u32],
         rank: &'a PixelRank,
         setups: &'a [PolygonSetup],
         setup_of: &'a [u32],
@@ -678,7 +692,7 @@ impl Band {
                     } else {
                         let c = &mut counts[(rec - first) as usize];
                         *c += 1;
-                        if row.interior.contains(&i) && samples[i as usize] as u32 == p {
+                        if row.interior.contains(&i) && samples[i as usize] == p {
                             *c |= SAMPLED;
                         }
                         window.include(i, row.y);
