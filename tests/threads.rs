@@ -148,10 +148,15 @@ fn supersample_is_bit_identical_for_any_threads_and_bands() {
             Filter::Box,
         ),
     ];
+    // Bytes include one band of scratch keys per thread: not compared.
+    let counters = |r: &Rendered| vec![r.stats.samples, r.stats.segments];
     for (name, s) in scenes() {
         for (o, f) in options {
             let what = format!("{} {name}", o.label_for(f));
-            assert!(check(&what, |b| o.render_banded(&s, f, b)) > 0, "{what}");
+            assert!(
+                check_counting(&what, counters, |b| o.render_banded(&s, f, b)) > 0,
+                "{what}"
+            );
         }
     }
 }

@@ -130,7 +130,7 @@ impl PointSampler {
         });
         stats.samples = samples;
         stats.set_bytes(
-            image.bytes() + band_scratch_bytes::<DepthKey>(scene, chunk),
+            image.bytes() + band_scratch_bytes::<DepthKey>(scene.pixel_count(), chunk),
             scene.pixel_count(),
         );
         Rendered { image, stats }
@@ -143,11 +143,11 @@ pub fn plain_zbuffer_bytes(pixels: usize) -> usize {
     pixels * (std::mem::size_of::<crate::scene::Rgb>() + std::mem::size_of::<DepthKey>())
 }
 
-/// Bytes of the per-band scratch of `T` per pixel that a banded pass with bands of `chunk`
-/// pixels holds at once: one band's worth on each thread, and never more than the image's.
-pub(crate) fn band_scratch_bytes<T>(scene: &ScreenScene, chunk: usize) -> usize {
-    let pixels = scene.pixel_count();
-    pixels.min(chunk.saturating_mul(rayon::current_num_threads())) * std::mem::size_of::<T>()
+/// Bytes of the per-band scratch of one `T` per sample that a banded pass over `samples`
+/// samples in bands of `chunk` holds at once: one band's worth on each thread, and never more
+/// than the whole image's.
+pub(crate) fn band_scratch_bytes<T>(samples: usize, chunk: usize) -> usize {
+    samples.min(chunk.saturating_mul(rayon::current_num_threads())) * std::mem::size_of::<T>()
 }
 
 /// Pixel rows per band of the banded renderers (point, supersample, scanline). Fixed, so that

@@ -40,8 +40,10 @@
 //! drawn. Nothing depends on the band split or the thread count: the image is bit-identical
 //! for any of them ([`SupersampleOptions::render_banded`]).
 //!
-//! Stats: `samples` counts depth tests; `bytes` is the sub-sample colour buffer (12 bytes), the
-//! sub-sample key buffer (8 bytes) per sub-sample, and the output image; phases `draw`, `filter`.
+//! Stats: `samples` counts depth tests; `bytes` is the sub-sample colour buffer (12 bytes per
+//! sub-sample), the sub-sample keys of one band per drawing thread (8 bytes per sub-sample: a
+//! band's keys are needed only while it is drawn, so they live in reused scratch rows), and
+//! the output image; phases `draw`, `filter`.
 
 use std::fmt;
 use std::str::FromStr;
@@ -50,7 +52,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use super::edges::{self, SampleLattice, ShaderInterpolator};
-use super::point::{BAND_ROWS, DepthKey, band_range, bin_by_band};
+use super::point::{BAND_ROWS, DepthKey, band_range, band_scratch_bytes, bin_by_band};
 use super::{RenderStats, Rendered, Renderer};
 use crate::buffer;
 use crate::filter::{DiscreteKernel, Filter};
@@ -429,7 +431,8 @@ impl Renderer for SupersampleOptions {
 
 impl SupersampleOptions {
     /// [`Renderer::render`] with bands of `band_rows` pixel rows (at least 1); the image and
-    /// the stats other than times do not depend on `band_rows` or on the thread count.
+    /// the stats other than times and bytes (one band of scratch keys per thread) do not
+    /// depend on `band_rows` or on the thread count.
     pub fn render_banded(&self, scene: &ScreenScene, filter: Filter, band_rows: u32) -> Rendered {
         let mut stats = RenderStats::named(self.label_for(filter));
         if let SamplePattern::Grid(n) | SamplePattern::Jittered(n) = self.pattern
@@ -444,10 +447,10 @@ impl SupersampleOptions {
         let spp = self.pattern.samples_per_pixel();
         let sub_count = scene.pixel_count() * spp;
         let mut colors = buffer::filled(scene.background, sub_count);
-        let mut keys = buffer::filled(DepthKey::BACKGROUND, sub_count);
         let layers = self.pattern.layers(width, height);
         let band_rows = band_rows.max(1);
 
+        let chunk = (band_rows as usize * width as usize * spp).max(1);
         let samples = stats.time("draw", || {
             // Sub-samples lie within `reach` of their pixel centre: bin with that margin.
             let reach = self
@@ -456,14 +459,14 @@ impl SupersampleOptions {
                 .iter()
                 .fold(0.0f64, |r, &(x, y)| r.max(x.abs()).max(y.abs()));
             let bins = bin_by_band(scene, band_rows, reach + 1.0);
-            let chunk = (band_rows as usize * width as usize * spp).max(1);
             colors
                 .par_chunks_mut(chunk)
-                .zip(keys.par_chunks_mut(chunk))
                 .zip(bins.par_iter())
                 .enumerate()
-                .map(|(band, ((colors, keys), polys))| {
+                .map_init(Vec::new, |keys, (band, (colors, polys))| {
                     let rows = band_range(band, band_rows, height);
+                    keys.clear();
+                    keys.resize(colors.len(), DepthKey::BACKGROUND);
                     let first = rows.start as usize * width as usize;
                     let mut samples = 0u64;
                     for &k in polys {
@@ -532,7 +535,7 @@ impl SupersampleOptions {
         });
         stats.set_bytes(
             colors.len() * std::mem::size_of::<crate::scene::Rgb>()
-                + keys.len() * std::mem::size_of::<DepthKey>()
+                + band_scratch_bytes::<DepthKey>(sub_count, chunk)
                 + image.bytes(),
             scene.pixel_count(),
         );

@@ -467,7 +467,7 @@ impl RecordsOptions {
         stats.record_bytes = bands.iter().map(|b| b.store.bytes() as u64).sum();
         stats.set_bytes(
             std::mem::size_of_val(sampled.as_slice())
-                + band_scratch_bytes::<u64>(scene, chunk)
+                + band_scratch_bytes::<u64>(pixels, chunk)
                 + image.bytes()
                 + tags.bytes()
                 + rank.bytes()
