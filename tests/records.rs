@@ -255,11 +255,12 @@ fn memory_is_bounded_and_error_grows_smoothly_as_k_shrinks() {
     for k in [12, 8, 6, 4, 3, 2, 1] {
         let r = run(&format!("records/resolve=masks/k={k}"), &s, Filter::Box);
         let e = rmse(&r.image, &reference);
-        // Bound: z-buffer and image (20 B/px), tag bits and ranks, and per tagged pixel K
-        // fragments with 256-bit masks plus bookkeeping and at most one tail.
+        // Bound: the image (12 B/px), the sampled polygons (4) and the bands' depth scratch
+        // (8 here, where one band is the whole image); tag bits and ranks; and per tagged pixel
+        // K fragments with 256-bit masks plus bookkeeping and at most one tail.
         let per_record = k * (fragment_bytes + 32) + 64 + 32;
         let bound =
-            20.0 + 1.0 + r.stats.tagged_pixels as f64 * per_record as f64 / s.pixel_count() as f64;
+            24.0 + 1.0 + r.stats.tagged_pixels as f64 * per_record as f64 / s.pixel_count() as f64;
         println!(
             "{k:>3} {e:10.2e} {:10.1} {:>9} {:>10}   (bound {bound:.1})",
             r.stats.bytes_per_pixel, r.stats.overflows, r.stats.tail_folds
