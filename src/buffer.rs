@@ -1,7 +1,8 @@
 //! Large buffers filled in parallel. A render's frame buffers are fresh memory, and the first
-//! write to each page of it is a page fault (about 1.5 µs a page here): filled by one thread,
-//! a 1920×1080 colour and depth buffer costs a point render about 18 ms before it draws,
-//! filled by two about 10 ms.
+//! write to each page of it is a page fault (1.5–2.5 µs a page here, against 0.4 µs to write
+//! it again): filled by one thread, a 1920×1080 colour and depth buffer took about 18 ms,
+//! filled by two about 10 ms. Buffers needed only while a band is drawn are band scratch
+//! instead (`raster::point::reset_scratch`).
 
 use rayon::prelude::*;
 

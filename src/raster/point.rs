@@ -98,11 +98,10 @@ impl PointSampler {
                 .par_chunks_mut(chunk)
                 .zip(bins.par_iter())
                 .enumerate()
-                .map_init(Vec::new, |keys, (band, (pixels, polys))| {
+                .map_init(Vec::new, |scratch, (band, (pixels, polys))| {
                     let rows = band_range(band, band_rows, scene.height);
                     let first = rows.start as usize * width;
-                    keys.clear();
-                    keys.resize(pixels.len(), DepthKey::BACKGROUND);
+                    let keys = reset_scratch(scratch, pixels.len(), DepthKey::BACKGROUND);
                     let mut samples = 0u64;
                     for &k in polys {
                         let poly = &scene.polygons[k as usize];
@@ -141,6 +140,14 @@ impl PointSampler {
 /// per pixel — the baseline that methods' memory is measured against.
 pub fn plain_zbuffer_bytes(pixels: usize) -> usize {
     pixels * (std::mem::size_of::<crate::scene::Rgb>() + std::mem::size_of::<DepthKey>())
+}
+
+/// `scratch` as `len` entries of `empty`: a band's scratch, reused from band to band by the
+/// thread that draws them (its pages are touched once), counted by [`band_scratch_bytes`].
+pub(crate) fn reset_scratch<T: Copy>(scratch: &mut Vec<T>, len: usize, empty: T) -> &mut [T] {
+    scratch.clear();
+    scratch.resize(len, empty);
+    scratch
 }
 
 /// Bytes of the per-band scratch of one `T` per sample that a banded pass over `samples`

@@ -52,7 +52,9 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use super::edges::{self, SampleLattice, ShaderInterpolator};
-use super::point::{BAND_ROWS, DepthKey, band_range, band_scratch_bytes, bin_by_band};
+use super::point::{
+    BAND_ROWS, DepthKey, band_range, band_scratch_bytes, bin_by_band, reset_scratch,
+};
 use super::{RenderStats, Rendered, Renderer};
 use crate::buffer;
 use crate::filter::{DiscreteKernel, Filter};
@@ -463,10 +465,9 @@ impl SupersampleOptions {
                 .par_chunks_mut(chunk)
                 .zip(bins.par_iter())
                 .enumerate()
-                .map_init(Vec::new, |keys, (band, (colors, polys))| {
+                .map_init(Vec::new, |scratch, (band, (colors, polys))| {
                     let rows = band_range(band, band_rows, height);
-                    keys.clear();
-                    keys.resize(colors.len(), DepthKey::BACKGROUND);
+                    let keys = reset_scratch(scratch, colors.len(), DepthKey::BACKGROUND);
                     let first = rows.start as usize * width as usize;
                     let mut samples = 0u64;
                     for &k in polys {

@@ -48,7 +48,9 @@ use self::geometry::{FragmentGeometry, GeometryScratch, edge_planes};
 use self::resolve::{SampleWeights, Scratch};
 use self::store::{PixelRank, RecordId, RecordStore};
 use super::edges::{SampleLattice, walk};
-use super::point::{BAND_ROWS, Chunked, band_range, band_scratch_bytes, bin_by_band_with};
+use super::point::{
+    BAND_ROWS, Chunked, band_range, band_scratch_bytes, bin_by_band_with, reset_scratch,
+};
 use super::{RenderStats, Rendered, Renderer};
 use crate::coverage::tiler::{FilterTiler, RowCache, dilated_pixels};
 use crate::coverage::{Coverage, CoverageMode, MaskCoverage};
@@ -372,15 +374,17 @@ impl RecordsOptions {
                             .zip(sampled.par_chunks_mut(chunk))
                             .zip(bins.par_iter())
                             .enumerate()
-                            .for_each_init(Vec::new, |depth, (b, ((color, sampled), polygons))| {
-                                let rows = band_range(b, band_rows, h);
-                                depth.clear();
-                                depth.resize(color.len(), u64::MAX);
-                                draw_samples(scene, rows, polygons, color, depth);
-                                for (id, entry) in sampled.iter_mut().zip(depth.iter()) {
-                                    *id = *entry as u32;
-                                }
-                            });
+                            .for_each_init(
+                                Vec::new,
+                                |scratch, (b, ((color, sampled), polygons))| {
+                                    let rows = band_range(b, band_rows, h);
+                                    let depth = reset_scratch(scratch, color.len(), u64::MAX);
+                                    draw_samples(scene, rows, polygons, color, depth);
+                                    for (id, entry) in sampled.iter_mut().zip(depth.iter()) {
+                                        *id = *entry as u32;
+                                    }
+                                },
+                            );
                         (image, sampled)
                     },
                 )
