@@ -22,7 +22,8 @@ pub struct CompareArgs {
     /// The reference's supersampler samples per pixel, where it cannot be exact.
     #[arg(long, value_name = "N", default_value_t = ReferenceOptions::DEFAULT.samples_per_pixel)]
     pub reference_samples: u32,
-    /// Timed renders per method; the median is reported.
+    /// Interleaved rounds, each rendering every method once; the median time and the median
+    /// of the per-round ratios to point are reported.
     #[arg(long, value_name = "N", default_value_t = 3)]
     pub repeats: usize,
     /// Output folder (default compare-SCENE).

@@ -33,7 +33,7 @@ pub struct CompareOptions {
     pub filter: Filter,
     /// The reference's supersampler samples per pixel (where it has to supersample).
     pub reference_samples: u32,
-    /// Timed renders per method (the median is reported).
+    /// Interleaved rounds of timed renders, every method once per round ([`time_rounds`]).
     pub repeats: usize,
 }
 
