@@ -46,7 +46,7 @@ pub struct MaskCoverage {
 }
 
 /// Sample-column range `[lo, hi)` of one row; `lo = -1` / `hi = MAX` until an edge is seen.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct RowSpan {
     lo: i32,
     hi: i32,
@@ -174,6 +174,53 @@ impl MaskCoverage {
         for e in edges {
             let j0 = self.count_below(e.top.y - c.y, self.cell.y, self.rows) as usize;
             let j1 = self.count_below(e.bottom.y - c.y, self.cell.y, self.rows) as usize;
+            if j1 <= j0 {
+                continue;
+            }
+            let column = |j: usize| {
+                let sy = c.y + (-self.radius + (j as f64 + 0.5) * self.cell.y);
+                self.count_below(e.x_at(sy) - c.x, self.cell.x, self.cols)
+            };
+            // Every step from the row to its column count is monotone in the row (the sample
+            // heights, `x_at` along a finite edge, the count), so when the first and last rows
+            // agree, every row between has their count: an edge beside the footprint, or
+            // steep within it, costs two rows.
+            let (first, last) = (column(j0), column(j1 - 1));
+            let uniform = first == last
+                && (e.bottom.x - e.top.x).is_finite()
+                && (e.bottom.y - e.top.y).is_finite();
+            for (j, span) in spans.iter_mut().enumerate().take(j1).skip(j0) {
+                let i = if uniform || j == j0 {
+                    first
+                } else if j == j1 - 1 {
+                    last
+                } else {
+                    column(j)
+                };
+                match e.side {
+                    Side::Left => span.lo = span.lo.max(i),
+                    Side::Right => span.hi = span.hi.min(i),
+                }
+            }
+        }
+    }
+
+    /// The plain twin of [`Self::row_spans`], equal to it: every row's count computed.
+    fn row_spans_plain<I: IntoIterator<Item = EdgeBlock>>(
+        &self,
+        edges: I,
+        c: DVec2,
+        spans: &mut [RowSpan; MAX_ROWS],
+    ) {
+        for s in spans.iter_mut().take(self.rows) {
+            *s = RowSpan {
+                lo: -1,
+                hi: i32::MAX,
+            };
+        }
+        for e in edges {
+            let j0 = self.count_below(e.top.y - c.y, self.cell.y, self.rows) as usize;
+            let j1 = self.count_below(e.bottom.y - c.y, self.cell.y, self.rows) as usize;
             for (j, span) in spans.iter_mut().enumerate().take(j1).skip(j0) {
                 let sy = c.y + (-self.radius + (j as f64 + 0.5) * self.cell.y);
                 let i = self.count_below(e.x_at(sy) - c.x, self.cell.x, self.cols);
@@ -209,6 +256,24 @@ impl MaskCoverage {
     ) {
         let mut spans = [RowSpan { lo: 0, hi: 0 }; MAX_ROWS];
         self.row_spans(edges, c, &mut spans);
+        self.mask_of_spans(&spans, words);
+    }
+
+    /// The plain twin of [`Self::mask_edges_into`], equal to it bit for bit: every row's
+    /// crossing computed ([`Self::row_spans_plain`]).
+    pub fn mask_edges_into_plain<I: IntoIterator<Item = EdgeBlock>>(
+        &self,
+        edges: I,
+        c: DVec2,
+        words: &mut [u64],
+    ) {
+        let mut spans = [RowSpan { lo: 0, hi: 0 }; MAX_ROWS];
+        self.row_spans_plain(edges, c, &mut spans);
+        self.mask_of_spans(&spans, words);
+    }
+
+    /// Writes the mask of the row spans into `words` (cleared first).
+    fn mask_of_spans(&self, spans: &[RowSpan; MAX_ROWS], words: &mut [u64]) {
         words.fill(0);
         for (j, span) in spans.iter().take(self.rows).enumerate() {
             if span.lo >= 0 && span.hi != i32::MAX && span.hi > span.lo {
@@ -371,6 +436,34 @@ mod tests {
             let direct = m.coverage_of_edges(EdgeBlock::of_polygon(&poly), center);
             assert!((m.weight_of(&bits) - direct).abs() < 1e-14);
             assert!((m.weight_of_words(bits.as_raw_slice()) - direct).abs() < 1e-14);
+        }
+    }
+
+    proptest::proptest! {
+        /// The row spans that skip an edge's uniform rows equal the plain ones computing every
+        /// row, bit for bit (so do the masks and weighted counts made from them), for any
+        /// edges — convex or not, tiny or far beyond the footprint, up to coordinates where
+        /// `x_at` overflows — and any sample grid.
+        #[test]
+        fn uniform_rows_equal_the_plain_spans(
+            pts in proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0), 3..7),
+            scale in proptest::sample::select(vec![0.01, 1.0, 3.0, 40.0, 1e6, 1e300, 1.7e308]),
+            center in (-2.0f64..2.0, -2.0f64..2.0),
+            bits in proptest::sample::select(vec![1u32, 7, 16, 32, 64, 256, 1024, 4096]),
+            filter in proptest::sample::select(Filter::ALL.to_vec()),
+        ) {
+            let m = MaskCoverage::new(filter, bits).unwrap();
+            let poly: Vec<DVec2> = pts.iter().map(|&(x, y)| DVec2::new(x, y) * scale).collect();
+            let c = DVec2::new(center.0, center.1);
+            let mut fast = [RowSpan { lo: 0, hi: 0 }; MAX_ROWS];
+            let mut plain = [RowSpan { lo: 1, hi: 1 }; MAX_ROWS];
+            m.row_spans(EdgeBlock::of_polygon(&poly), c, &mut fast);
+            m.row_spans_plain(EdgeBlock::of_polygon(&poly), c, &mut plain);
+            proptest::prop_assert_eq!(&fast[..m.rows], &plain[..m.rows]);
+            let (mut a, mut b) = (vec![0u64; m.words()], vec![u64::MAX; m.words()]);
+            m.mask_edges_into(EdgeBlock::of_polygon(&poly), c, &mut a);
+            m.mask_edges_into_plain(EdgeBlock::of_polygon(&poly), c, &mut b);
+            proptest::prop_assert_eq!(a, b);
         }
     }
 
