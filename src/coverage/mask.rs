@@ -52,6 +52,17 @@ struct RowSpan {
     hi: i32,
 }
 
+impl RowSpan {
+    /// Narrows the span by an edge on `side` with `column` sample columns left of it.
+    #[inline]
+    fn narrow(&mut self, side: Side, column: i32) {
+        match side {
+            Side::Left => self.lo = self.lo.max(column),
+            Side::Right => self.hi = self.hi.min(column),
+        }
+    }
+}
+
 impl MaskCoverage {
     /// `bits` samples (1..=[`MAX_BITS`]) for `filter`.
     pub fn new(filter: Filter, bits: u32) -> Result<Self, CoverageModeError> {
@@ -157,6 +168,32 @@ impl MaskCoverage {
         ceil_i64((t + self.radius) / cell - 0.5).clamp(0, n as i64) as i32
     }
 
+    /// The sample rows `[j0, j1)` inside `e`'s half-open height range, for the footprint
+    /// centred on `c`.
+    #[inline]
+    fn rows_of(&self, e: &EdgeBlock, c: DVec2) -> (usize, usize) {
+        let j0 = self.count_below(e.top.y - c.y, self.cell.y, self.rows) as usize;
+        let j1 = self.count_below(e.bottom.y - c.y, self.cell.y, self.rows) as usize;
+        (j0, j1)
+    }
+
+    /// The sample columns left of `e` in sample row `j`.
+    #[inline]
+    fn column_of(&self, e: &EdgeBlock, c: DVec2, j: usize) -> i32 {
+        let sy = c.y + (-self.radius + (j as f64 + 0.5) * self.cell.y);
+        self.count_below(e.x_at(sy) - c.x, self.cell.x, self.cols)
+    }
+
+    /// Every row's span before any edge is seen.
+    fn open_spans(&self, spans: &mut [RowSpan; MAX_ROWS]) {
+        for s in spans.iter_mut().take(self.rows) {
+            *s = RowSpan {
+                lo: -1,
+                hi: i32::MAX,
+            };
+        }
+    }
+
     /// The column range of every sample row, from edge blocks that include every edge meeting
     /// the footprint's rows.
     fn row_spans<I: IntoIterator<Item = EdgeBlock>>(
@@ -165,27 +202,17 @@ impl MaskCoverage {
         c: DVec2,
         spans: &mut [RowSpan; MAX_ROWS],
     ) {
-        for s in spans.iter_mut().take(self.rows) {
-            *s = RowSpan {
-                lo: -1,
-                hi: i32::MAX,
-            };
-        }
+        self.open_spans(spans);
         for e in edges {
-            let j0 = self.count_below(e.top.y - c.y, self.cell.y, self.rows) as usize;
-            let j1 = self.count_below(e.bottom.y - c.y, self.cell.y, self.rows) as usize;
+            let (j0, j1) = self.rows_of(&e, c);
             if j1 <= j0 {
                 continue;
             }
-            let column = |j: usize| {
-                let sy = c.y + (-self.radius + (j as f64 + 0.5) * self.cell.y);
-                self.count_below(e.x_at(sy) - c.x, self.cell.x, self.cols)
-            };
             // Every step from the row to its column count is monotone in the row (the sample
             // heights, `x_at` along a finite edge, the count), so when the first and last rows
             // agree, every row between has their count: an edge beside the footprint, or
             // steep within it, costs two rows.
-            let (first, last) = (column(j0), column(j1 - 1));
+            let (first, last) = (self.column_of(&e, c, j0), self.column_of(&e, c, j1 - 1));
             let uniform = first == last
                 && (e.bottom.x - e.top.x).is_finite()
                 && (e.bottom.y - e.top.y).is_finite();
@@ -195,39 +222,26 @@ impl MaskCoverage {
                 } else if j == j1 - 1 {
                     last
                 } else {
-                    column(j)
+                    self.column_of(&e, c, j)
                 };
-                match e.side {
-                    Side::Left => span.lo = span.lo.max(i),
-                    Side::Right => span.hi = span.hi.min(i),
-                }
+                span.narrow(e.side, i);
             }
         }
     }
 
     /// The plain twin of [`Self::row_spans`], equal to it: every row's count computed.
+    #[cfg(test)]
     fn row_spans_plain<I: IntoIterator<Item = EdgeBlock>>(
         &self,
         edges: I,
         c: DVec2,
         spans: &mut [RowSpan; MAX_ROWS],
     ) {
-        for s in spans.iter_mut().take(self.rows) {
-            *s = RowSpan {
-                lo: -1,
-                hi: i32::MAX,
-            };
-        }
+        self.open_spans(spans);
         for e in edges {
-            let j0 = self.count_below(e.top.y - c.y, self.cell.y, self.rows) as usize;
-            let j1 = self.count_below(e.bottom.y - c.y, self.cell.y, self.rows) as usize;
+            let (j0, j1) = self.rows_of(&e, c);
             for (j, span) in spans.iter_mut().enumerate().take(j1).skip(j0) {
-                let sy = c.y + (-self.radius + (j as f64 + 0.5) * self.cell.y);
-                let i = self.count_below(e.x_at(sy) - c.x, self.cell.x, self.cols);
-                match e.side {
-                    Side::Left => span.lo = span.lo.max(i),
-                    Side::Right => span.hi = span.hi.min(i),
-                }
+                span.narrow(e.side, self.column_of(&e, c, j));
             }
         }
     }
@@ -256,19 +270,6 @@ impl MaskCoverage {
     ) {
         let mut spans = [RowSpan { lo: 0, hi: 0 }; MAX_ROWS];
         self.row_spans(edges, c, &mut spans);
-        self.mask_of_spans(&spans, words);
-    }
-
-    /// The plain twin of [`Self::mask_edges_into`], equal to it bit for bit: every row's
-    /// crossing computed ([`Self::row_spans_plain`]).
-    pub fn mask_edges_into_plain<I: IntoIterator<Item = EdgeBlock>>(
-        &self,
-        edges: I,
-        c: DVec2,
-        words: &mut [u64],
-    ) {
-        let mut spans = [RowSpan { lo: 0, hi: 0 }; MAX_ROWS];
-        self.row_spans_plain(edges, c, &mut spans);
         self.mask_of_spans(&spans, words);
     }
 
@@ -441,7 +442,7 @@ mod tests {
 
     proptest::proptest! {
         /// The row spans that skip an edge's uniform rows equal the plain ones computing every
-        /// row, bit for bit (so do the masks and weighted counts made from them), for any
+        /// row (so the masks and weighted counts made from them are equal bit for bit), for any
         /// edges — convex or not, tiny or far beyond the footprint, up to coordinates where
         /// `x_at` overflows — and any sample grid.
         #[test]
@@ -460,10 +461,6 @@ mod tests {
             m.row_spans(EdgeBlock::of_polygon(&poly), c, &mut fast);
             m.row_spans_plain(EdgeBlock::of_polygon(&poly), c, &mut plain);
             proptest::prop_assert_eq!(&fast[..m.rows], &plain[..m.rows]);
-            let (mut a, mut b) = (vec![0u64; m.words()], vec![u64::MAX; m.words()]);
-            m.mask_edges_into(EdgeBlock::of_polygon(&poly), c, &mut a);
-            m.mask_edges_into_plain(EdgeBlock::of_polygon(&poly), c, &mut b);
-            proptest::prop_assert_eq!(a, b);
         }
     }
 
