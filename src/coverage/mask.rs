@@ -270,11 +270,6 @@ impl MaskCoverage {
     ) {
         let mut spans = [RowSpan { lo: 0, hi: 0 }; MAX_ROWS];
         self.row_spans(edges, c, &mut spans);
-        self.mask_of_spans(&spans, words);
-    }
-
-    /// Writes the mask of the row spans into `words` (cleared first).
-    fn mask_of_spans(&self, spans: &[RowSpan; MAX_ROWS], words: &mut [u64]) {
         words.fill(0);
         for (j, span) in spans.iter().take(self.rows).enumerate() {
             if span.lo >= 0 && span.hi != i32::MAX && span.hi > span.lo {
