@@ -215,7 +215,8 @@ fn a_quick_study_writes_sane_files_and_records_memory_follows_the_tagged_pixels(
     // Over the resolution study the tagged fraction shrinks, and with it records' bytes per
     // pixel: total bytes grow more slowly than the pixels. Point's hold 12 to 20 B/px (its
     // image, and keys for at most one band per thread), so over the study's 16× of pixels
-    // their exponent is at least 1 + ln(12/20) / ln 16 ≈ 0.82, and at most 1.
+    // the exponent between the end points is at least 1 + ln(12/20) / ln 16 ≈ 0.82, and at
+    // most 1; the fit runs through the sizes between too, so the test allows 0.8.
     let fit = |spec: &str| {
         result
             .fits

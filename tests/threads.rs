@@ -63,6 +63,12 @@ fn check(what: &str, render: impl Fn(u32) -> Rendered + Sync) -> usize {
     )
 }
 
+/// The counters of a banded z-buffer pass whose bytes count one band of scratch keys per
+/// thread, so that only its bytes depend on the thread count: samples and segments.
+fn drawing_counters(r: &Rendered) -> Vec<u64> {
+    vec![r.stats.samples, r.stats.segments]
+}
+
 /// [`check`] comparing the counters `counters` picks.
 fn check_counting(
     what: &str,
@@ -118,9 +124,7 @@ fn naive_point(scene: &ScreenScene) -> LinearImage {
 #[test]
 fn point_is_bit_identical_for_any_threads_and_bands() {
     for (name, s) in scenes() {
-        // Bytes include one band of scratch keys per thread: not compared.
-        let counters = |r: &Rendered| vec![r.stats.samples, r.stats.segments];
-        let drawn = check_counting(&format!("point {name}"), counters, |b| {
+        let drawn = check_counting(&format!("point {name}"), drawing_counters, |b| {
             PointSampler.render_banded(&s, b)
         });
         assert!(drawn > 0, "{name}: nothing drawn");
@@ -148,13 +152,11 @@ fn supersample_is_bit_identical_for_any_threads_and_bands() {
             Filter::Box,
         ),
     ];
-    // Bytes include one band of scratch keys per thread: not compared.
-    let counters = |r: &Rendered| vec![r.stats.samples, r.stats.segments];
     for (name, s) in scenes() {
         for (o, f) in options {
             let what = format!("{} {name}", o.label_for(f));
             assert!(
-                check_counting(&what, counters, |b| o.render_banded(&s, f, b)) > 0,
+                check_counting(&what, drawing_counters, |b| o.render_banded(&s, f, b)) > 0,
                 "{what}"
             );
         }
