@@ -1,0 +1,82 @@
+//! Welding (DESIGN §6): the vertices of one emitted mesh that are bitwise identical in every
+//! attribute the renderer uses share one index, so the adjacent-polygon list finds their edges.
+
+use std::collections::HashMap;
+use std::collections::hash_map::Entry;
+
+use glam::Vec3;
+
+use crate::scene::{Mesh, Rgb};
+
+/// `-0.0 → 0.0`, so that welding does not split on the sign of zero.
+pub(super) fn canonical(v: Vec3) -> Vec3 {
+    v + Vec3::ZERO
+}
+
+pub(super) fn bits(v: Vec3) -> [u32; 3] {
+    [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()]
+}
+
+/// Welds the vertices of one emitted mesh (see the module doc, step 6).
+pub(super) struct Welder {
+    pub(super) mesh: Mesh,
+    /// Source vertex → emitted vertex, `u32::MAX` while unused.
+    remap: Vec<u32>,
+    table: HashMap<[u32; 9], u32>,
+    pub(super) welded: usize,
+}
+
+impl Welder {
+    pub(super) fn new(
+        material: usize,
+        source_vertices: usize,
+        normals: bool,
+        colors: bool,
+    ) -> Self {
+        let mut mesh = Mesh::new(material);
+        mesh.normals = normals.then(Vec::new);
+        mesh.colors = colors.then(Vec::new);
+        Self {
+            mesh,
+            remap: vec![u32::MAX; source_vertices],
+            table: HashMap::new(),
+            welded: 0,
+        }
+    }
+
+    pub(super) fn vertex(
+        &mut self,
+        i: usize,
+        p: &[Vec3],
+        n: Option<&[Vec3]>,
+        c: Option<&[Rgb]>,
+    ) -> u32 {
+        if self.remap[i] != u32::MAX {
+            return self.remap[i];
+        }
+        let normal = n.map_or(Vec3::ZERO, |n| n[i]);
+        let color = c.map_or(Vec3::ZERO, |c| c[i]);
+        let mut key = [0u32; 9];
+        key[..3].copy_from_slice(&bits(p[i]));
+        key[3..6].copy_from_slice(&bits(normal));
+        key[6..].copy_from_slice(&bits(color));
+        let index = match self.table.entry(key) {
+            Entry::Occupied(e) => {
+                self.welded += 1;
+                *e.get()
+            }
+            Entry::Vacant(e) => {
+                let index = self.mesh.push_vertex(p[i]);
+                if let Some(normals) = &mut self.mesh.normals {
+                    normals.push(normal);
+                }
+                if let Some(colors) = &mut self.mesh.colors {
+                    colors.push(color);
+                }
+                *e.insert(index)
+            }
+        };
+        self.remap[i] = index;
+        index
+    }
+}
