@@ -60,7 +60,7 @@ fn methods(c: &mut Criterion) {
         for spec in METHODS {
             let method: Method = spec.parse().expect("method spec");
             g.bench_function(BenchmarkId::from_parameter(spec), |b| {
-                b.iter(|| method.render(&s, Filter::Box))
+                b.iter(|| method.render(&s, Filter::Box).unwrap())
             });
         }
         g.finish();
@@ -77,7 +77,7 @@ fn record_stages(c: &mut Criterion) {
                 b.iter_custom(|iters| {
                     (0..iters)
                         .map(|_| {
-                            let r = method.render(&s, Filter::Box);
+                            let r = method.render(&s, Filter::Box).unwrap();
                             r.stats
                                 .phases
                                 .iter()

@@ -20,10 +20,10 @@ fn resolve(c: &mut Criterion) {
         for filter in [Filter::Box, Filter::Tent2] {
             for mode in ["masks", "geometry"] {
                 let method: Method = format!("records/resolve={mode}").parse().expect("spec");
-                let bytes = method.render(&scene, filter).stats.bytes_per_pixel;
+                let bytes = method.render(&scene, filter).unwrap().stats.bytes_per_pixel;
                 println!("{name} {filter} {mode}: {bytes:.1} bytes/pixel");
                 group.bench_function(format!("{name}/{filter}/{mode}"), |b| {
-                    b.iter(|| method.render(&scene, filter))
+                    b.iter(|| method.render(&scene, filter).unwrap())
                 });
             }
         }

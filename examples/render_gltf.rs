@@ -63,7 +63,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         screen.stats.near_clipped
     );
     let method: Method = "records".parse()?;
-    let rendered = method.render(&screen, filter);
+    let rendered = method.render(&screen, filter)?;
     let st = &rendered.stats;
     let phases: Vec<String> = st
         .phases

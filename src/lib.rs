@@ -19,3 +19,22 @@ pub mod ordered;
 pub mod raster;
 pub mod rng;
 pub mod scene;
+
+/// The `glam` this crate's types use (`Vec3`, `DVec2`, `Mat4`), so that users need not pin
+/// their own.
+pub use glam;
+
+/// What a program that renders needs, in one import: `use prefilter::prelude::*;`.
+pub mod prelude {
+    pub use crate::filter::Filter;
+    pub use crate::geometry::{ScreenScene, project};
+    pub use crate::imaging::{LinearImage, write_image};
+    pub use crate::raster::priority::PriorityOptions;
+    pub use crate::raster::records::RecordsOptions;
+    pub use crate::raster::reference::ReferenceOptions;
+    pub use crate::raster::scanline::ScanlineOptions;
+    pub use crate::raster::supersample::{SamplePattern, SupersampleOptions};
+    pub use crate::raster::{Method, RenderError, RenderStats, Rendered};
+    pub use crate::scene::{Camera, Lighting, Material, Mesh, Scene};
+    pub use glam::{self, DVec2, Mat4, Vec3};
+}

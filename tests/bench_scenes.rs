@@ -214,8 +214,6 @@ fn thread_cpu() -> Option<std::time::Duration> {
 fn measure_method_ratios() {
     use prefilter::filter::Filter;
     use prefilter::raster::Method;
-    use prefilter::raster::Renderer;
-    use prefilter::raster::point::PointSampler;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
@@ -270,13 +268,21 @@ fn measure_method_ratios() {
         ),
     ] {
         let (_, s) = build(name, w, h);
-        let (single, _) = time(&s, &|s| PointSampler.render_banded(s, u32::MAX), 3);
-        let (point, _) = time(&s, &|s| PointSampler.render(s, Filter::Box), 3);
+        let (single, _) = time(
+            &s,
+            &|s| {
+                Method::Point
+                    .render_banded(s, Filter::Box, u32::MAX)
+                    .unwrap()
+            },
+            3,
+        );
+        let (point, _) = time(&s, &|s| Method::Point.render(s, Filter::Box).unwrap(), 3);
         println!("{name} {w}x{h}: point {point:.1} ms CPU (one band: {single:.1} ms)");
         for spec in &methods[1..] {
             let m: Method = spec.parse().unwrap();
             let runs = if *spec == "scanline" { 1 } else { 3 };
-            let (t, stats) = time(&s, &|s| m.render(s, Filter::Box), runs);
+            let (t, stats) = time(&s, &|s| m.render(s, Filter::Box).unwrap(), runs);
             let phases: Vec<String> = stats
                 .phases
                 .iter()

@@ -76,7 +76,10 @@ fn render_builtin_writes_png_and_exr_of_the_requested_size() {
     let from_exr = read_image(&exr).unwrap();
     let scene = (patterns::find("rounded-cube").unwrap().build)(64, 48, 0.0);
     let records: Method = "records".parse().unwrap();
-    let library = records.render(&project(&scene, 64, 48), Filter::Box).image;
+    let library = records
+        .render(&project(&scene, 64, 48), Filter::Box)
+        .unwrap()
+        .image;
     assert_eq!((from_exr.width, from_exr.height), (64, 48));
     assert_eq!(from_exr.pixels, library.pixels);
     // Not a blank image: the cube and the background are both there.

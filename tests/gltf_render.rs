@@ -291,7 +291,7 @@ fn edge_function(a: DVec2, b: DVec2, p: DVec2) -> f64 {
 fn orthographic_pixel_triangles_point_sample_exactly_where_they_are() {
     let dir = TempDir::new("gltf-render", "point");
     let screen = pixel_triangles_screen(&dir);
-    let image = Method::Point.render(&screen, Filter::Box).image;
+    let image = Method::Point.render(&screen, Filter::Box).unwrap().image;
     let tris: Vec<([DVec2; 3], Vec3)> = pixel_triangles()
         .into_iter()
         .map(|(mut t, c)| {
@@ -352,7 +352,7 @@ fn orthographic_pixel_triangles_records_box_is_the_exact_area() {
     let dir = TempDir::new("gltf-render", "records");
     let screen = pixel_triangles_screen(&dir);
     let method: Method = "records".parse().unwrap();
-    let image = method.render(&screen, Filter::Box).image;
+    let image = method.render(&screen, Filter::Box).unwrap().image;
     let tris: Vec<_> = pixel_triangles()
         .into_iter()
         .map(|(mut t, c)| {
@@ -452,7 +452,7 @@ fn perspective_rounded_cube_glb_renders_like_the_builtin_scene() {
     // triangulated twin to rounding, and the built-in only up to that colour difference.
     let methods: [Method; 2] = [Method::Point, "records".parse().unwrap()];
     for method in &methods {
-        let render = |s: &Scene| method.render(&project(s, w, h), Filter::Box).image;
+        let render = |s: &Scene| method.render(&project(s, w, h), Filter::Box).unwrap().image;
         let from_file = render(scene);
         let vs_twin = errors(&from_file, &render(&twin)).unwrap();
         let vs_builtin = errors(&from_file, &render(&builtin)).unwrap();
@@ -483,7 +483,7 @@ fn perspective_rounded_cube_glb_renders_like_the_builtin_scene() {
     let loaded = write_and_load(&dir, "rounded-cube-unlit.glb", &scene_doc(&flat));
     assert!(!loaded.scene.materials[0].lit);
     for method in &methods {
-        let render = |s: &Scene| method.render(&project(s, w, h), Filter::Box).image;
+        let render = |s: &Scene| method.render(&project(s, w, h), Filter::Box).unwrap().image;
         let e = errors(&render(&loaded.scene), &render(&flat)).unwrap();
         println!(
             "{} unlit: glb vs built-in rmse {:e} (max {:e})",
@@ -780,7 +780,12 @@ fn flat_shaded_cube_on_shared_vertices_tags_its_edges_as_creases() {
         &scene_doc(&lit_scene(cube_mesh(true), true, eye, 96)),
     );
     let method: Method = "records".parse().unwrap();
-    let render = |s: &Scene| method.render(&project(s, 96, 96), Filter::Box).image;
+    let render = |s: &Scene| {
+        method
+            .render(&project(s, 96, 96), Filter::Box)
+            .unwrap()
+            .image
+    };
     let e = errors(&render(&loaded.scene), &render(&split.scene)).unwrap();
     println!(
         "flat-shaded vs split-normal cube, records: rmse {:e} max {:e}",

@@ -296,6 +296,7 @@ fn continuity_of_point_sampling_is_over_ten_times_prefilterings() {
             64,
             DEFAULT_DIRECTION,
         )
+        .unwrap()
     };
     let point = figure("point");
     let scanline = figure("scanline/64");

@@ -7,10 +7,9 @@ use glam::{DVec2, Vec3};
 use prefilter::filter::Filter;
 use prefilter::geometry::clip::{intersect, is_convex, rect, signed_area};
 use prefilter::geometry::{Plane, ScreenScene};
-use prefilter::raster::Renderer;
 use prefilter::raster::edges::{self, SampleLattice};
-use prefilter::raster::point::PointSampler;
 use prefilter::raster::supersample::{DownFilter, JITTER_TILE, SamplePattern, SupersampleOptions};
+use prefilter::raster::{Method, RenderError};
 use proptest::prelude::*;
 
 /// Top-left-rule membership by edge functions, or `None` when `p` is within `1e-9` of an edge
@@ -179,10 +178,10 @@ proptest! {
 }
 
 /// Renders with every method under test.
-fn renderers() -> Vec<Box<dyn Renderer>> {
-    let ss = |p, w| Box::new(SupersampleOptions::new(p, w)) as Box<dyn Renderer>;
+fn renderers() -> Vec<Method> {
+    let ss = |p, w| Method::from(SupersampleOptions::new(p, w));
     vec![
-        Box::new(PointSampler),
+        Method::Point,
         ss(SamplePattern::Grid(3), DownFilter::Pattern),
         ss(SamplePattern::RotatedGrid, DownFilter::Kernel),
         ss(SamplePattern::Jittered(2), DownFilter::Kernel),
@@ -228,9 +227,19 @@ fn depth_test_is_order_independent_with_ties_to_the_lower_id() {
     let mut rotated = scene.clone();
     rotated.polygons.rotate_left(2);
     for r in renderers() {
-        let a = r.render(&scene, Filter::Box).image;
-        assert_eq!(a, r.render(&reversed, Filter::Box).image, "{}", r.label());
-        assert_eq!(a, r.render(&rotated, Filter::Box).image, "{}", r.label());
+        let a = r.render(&scene, Filter::Box).unwrap().image;
+        assert_eq!(
+            a,
+            r.render(&reversed, Filter::Box).unwrap().image,
+            "{}",
+            r.label()
+        );
+        assert_eq!(
+            a,
+            r.render(&rotated, Filter::Box).unwrap().image,
+            "{}",
+            r.label()
+        );
         // Pixels well inside: red over green; red (id 1) over blue (id 2) at equal depth; the
         // first sloped square (id 3) over the second (id 4) on the shared plane.
         assert_eq!(a.get(5, 4), red, "{}", r.label());
@@ -256,7 +265,10 @@ fn point_sampler_matches_a_naive_nearest_polygon_search() {
         let z = (rng.unit() * 4.0).floor() / 4.0;
         scene.push_flat(&tri, z, color);
     }
-    let image = PointSampler.render(&scene, Filter::Gaussian).image;
+    let image = Method::Point
+        .render(&scene, Filter::Gaussian)
+        .unwrap()
+        .image;
     let mut checked = 0;
     'pixels: for j in 0..20 {
         for i in 0..24 {
@@ -326,8 +338,10 @@ fn supersampled_box_coverage_converges_to_exact_area() {
         for tri in &tris {
             let mut scene = ScreenScene::new(16, 16, Vec3::ZERO);
             scene.push_flat(tri, 0.5, Vec3::ONE).unwrap();
-            let out = opts.render(&scene, Filter::Mitchell); // pattern weights ignore the filter
-            let boxed = kernel_box.render(&scene, Filter::Box);
+            let out = Method::from(opts).render(&scene, Filter::Mitchell).unwrap(); // pattern weights ignore the filter
+            let boxed = Method::from(kernel_box)
+                .render(&scene, Filter::Box)
+                .unwrap();
             for j in 0..16 {
                 for i in 0..16 {
                     let px = rect(i as f64, j as f64, i as f64 + 1.0, j as f64 + 1.0);
@@ -363,7 +377,9 @@ fn kernel_down_filter_keeps_a_uniform_colour_exactly() {
         .unwrap();
     for pattern in [Grid(4), RotatedGrid, Jittered(3), Grid3, Binomial5] {
         for filter in Filter::ALL {
-            let out = SupersampleOptions::new(pattern, DownFilter::Kernel).render(&scene, filter);
+            let out = Method::from(SupersampleOptions::new(pattern, DownFilter::Kernel))
+                .render(&scene, filter)
+                .unwrap();
             for (k, p) in out.image.pixels.iter().enumerate() {
                 assert_eq!(*p, color, "{pattern} {filter} pixel {k}");
             }
@@ -438,12 +454,12 @@ fn supersampler_matches_its_naive_twin_for_every_pattern_and_down_filter() {
                 let Some(want) = naive_supersample(&tri, 12, opts, filter) else {
                     continue; // a sub-sample within 1e-9 of an edge: rounding may decide it
                 };
-                let got = opts.render(&scene, filter).image;
+                let got = Method::from(opts).render(&scene, filter).unwrap().image;
                 for (k, (g, w)) in got.pixels.iter().zip(&want).enumerate() {
                     assert!(
                         (g.x as f64 - w).abs() < 1e-5,
                         "round {round} {} {filter}: pixel {k}: {} vs {w}",
-                        opts.label(),
+                        opts.label_for(filter),
                         g.x
                     );
                 }
@@ -478,7 +494,12 @@ fn wide_kernels_read_neighbouring_pixels_sub_samples() {
             .map(|&x| weight(x))
             .sum::<f64>()
             / xs.iter().map(|&x| weight(x)).sum::<f64>();
-        let got = opts.render(&scene, filter).image.get(i, 4).x as f64;
+        let got = Method::from(opts)
+            .render(&scene, filter)
+            .unwrap()
+            .image
+            .get(i, 4)
+            .x as f64;
         let continuous = filter.partial_sum(8.0 - c);
         println!("{filter} at pixel {i}: {got:.6} (naive {want:.6}, continuous {continuous:.6})");
         assert!((got - want).abs() < 1e-6, "{filter}");
@@ -526,8 +547,14 @@ fn jittered_is_deterministic_stratified_and_varies_within_its_tile() {
         .unwrap();
     let opts = SupersampleOptions::new(p, DownFilter::Kernel);
     assert_eq!(
-        opts.render(&scene, Filter::Tent2).image,
-        opts.render(&scene, Filter::Tent2).image
+        Method::from(opts)
+            .render(&scene, Filter::Tent2)
+            .unwrap()
+            .image,
+        Method::from(opts)
+            .render(&scene, Filter::Tent2)
+            .unwrap()
+            .image
     );
 }
 
@@ -540,13 +567,16 @@ fn stats_count_samples_bytes_and_phases() {
     scene
         .push_flat(&rect(2.0, 1.0, 6.0, 4.0), 0.4, Vec3::ONE)
         .unwrap();
-    let point = PointSampler.render(&scene, Filter::Box).stats;
+    let point = Method::Point.render(&scene, Filter::Box).unwrap().stats;
     assert_eq!(point.samples, 12 + 12);
     assert_eq!(point.bytes, 60 * (12 + 8));
     let names: Vec<_> = point.phases.iter().map(|p| p.name).collect();
     assert_eq!(names, ["draw"]);
     let opts = SupersampleOptions::new(SamplePattern::Grid(4), DownFilter::Kernel);
-    let ss = opts.render(&scene, Filter::Tent2).stats;
+    let ss = Method::from(opts)
+        .render(&scene, Filter::Tent2)
+        .unwrap()
+        .stats;
     assert_eq!(ss.method, "supersample grid:4 tent2");
     assert_eq!(ss.samples, 16 * 24);
     assert_eq!(ss.bytes, 60 * 16 * (12 + 8) + 60 * 12);
@@ -556,13 +586,18 @@ fn stats_count_samples_bytes_and_phases() {
 }
 
 #[test]
-fn out_of_range_grid_sizes_are_clamped_and_noted() {
+fn out_of_range_grid_sizes_are_refused() {
     let mut scene = ScreenScene::new(4, 4, Vec3::ZERO);
     scene
         .push_flat(&rect(0.0, 0.0, 2.0, 4.0), 0.5, Vec3::ONE)
         .unwrap();
-    let out = SupersampleOptions::new(SamplePattern::Grid(0), DownFilter::Pattern)
-        .render(&scene, Filter::Box);
-    assert_eq!(out.stats.notes, ["pattern size 0 clamped to 1"]);
-    assert_eq!(out.image, PointSampler.render(&scene, Filter::Box).image);
+    for n in [0, 65] {
+        let method = Method::from(SupersampleOptions::new(
+            SamplePattern::Grid(n),
+            DownFilter::Pattern,
+        ));
+        let err = method.render(&scene, Filter::Box).unwrap_err();
+        assert!(matches!(err, RenderError::Knob(_)), "{err}");
+        assert!(err.to_string().contains(&format!("grid = {n}")), "{err}");
+    }
 }

@@ -6,10 +6,10 @@ use glam::{DVec2, DVec3, Vec3};
 use prefilter::filter::Filter;
 use prefilter::geometry::clip::{self, HalfPlane};
 use prefilter::geometry::{ColorPlane, Plane, PolygonId, ScreenScene};
+use prefilter::raster::Method;
 use prefilter::raster::reference::{
     NotLayered, PixelPath, Reason, ReferenceImage, ReferenceMode, ReferenceOptions, layer_order,
 };
-use prefilter::raster::{Method, Renderer};
 
 fn v(x: f64, y: f64) -> DVec2 {
     DVec2::new(x, y)
@@ -469,7 +469,7 @@ fn cyclic_overlap_is_not_layered() {
     );
     // Through the Renderer trait, Exact mode leaves those pixels NaN and lists them.
     let method = Method::Reference(ReferenceOptions::DEFAULT.with_mode(ReferenceMode::Exact));
-    let r = method.render(&scene, Filter::Tent2);
+    let r = method.render(&scene, Filter::Tent2).unwrap();
     assert!(r.image.get(8, 8).x.is_nan());
     assert!(r.image.get(0, 0).x == 0.0);
     assert!(
@@ -604,7 +604,9 @@ fn busy(size: u32, scattered: usize) -> ScreenScene {
 fn time_busy(size: u32, scattered: usize, filter: Filter) {
     let scene = busy(size, scattered);
     let start = std::time::Instant::now();
-    let r = ReferenceOptions::DEFAULT.render(&scene, filter);
+    let r = Method::Reference(ReferenceOptions::DEFAULT)
+        .render(&scene, filter)
+        .unwrap();
     println!(
         "{size}x{size}, {} polygons, {filter}: {:.2} s; {:?}",
         scene.polygons.len(),

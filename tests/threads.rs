@@ -8,10 +8,10 @@ use prefilter::filter::Filter;
 use prefilter::geometry::{ScreenScene, project};
 use prefilter::imaging::LinearImage;
 use prefilter::raster::edges::{self, SampleLattice, ShaderInterpolator};
-use prefilter::raster::point::{BAND_ROWS, DepthKey, PointSampler};
+use prefilter::raster::point::{BAND_ROWS, DepthKey};
 use prefilter::raster::scanline::ScanlineOptions;
 use prefilter::raster::supersample::{DownFilter, SamplePattern, SupersampleOptions};
-use prefilter::raster::{Method, Rendered, Renderer};
+use prefilter::raster::{Method, Rendered};
 use prefilter::scene::patterns;
 
 fn screen(name: &str, w: u32, h: u32) -> ScreenScene {
@@ -125,11 +125,11 @@ fn naive_point(scene: &ScreenScene) -> LinearImage {
 fn point_is_bit_identical_for_any_threads_and_bands() {
     for (name, s) in scenes() {
         let drawn = check_counting(&format!("point {name}"), drawing_counters, |b| {
-            PointSampler.render_banded(&s, b)
+            Method::Point.render_banded(&s, Filter::Box, b).unwrap()
         });
         assert!(drawn > 0, "{name}: nothing drawn");
         assert_eq!(
-            bits(&PointSampler.render(&s, Filter::Box).image),
+            bits(&Method::Point.render(&s, Filter::Box).unwrap().image),
             bits(&naive_point(&s)),
             "point {name}: differs from the naive sequential z-buffer"
         );
@@ -156,7 +156,10 @@ fn supersample_is_bit_identical_for_any_threads_and_bands() {
         for (o, f) in options {
             let what = format!("{} {name}", o.label_for(f));
             assert!(
-                check_counting(&what, drawing_counters, |b| o.render_banded(&s, f, b)) > 0,
+                check_counting(&what, drawing_counters, |b| Method::from(o)
+                    .render_banded(&s, f, b)
+                    .unwrap())
+                    > 0,
                 "{what}"
             );
         }
@@ -169,7 +172,10 @@ fn scanline_is_bit_identical_for_any_threads_and_bands() {
     for (name, s) in scenes() {
         for f in [Filter::Box, Filter::Mitchell] {
             let what = format!("scanline {name} {f}");
-            assert!(check(&what, |b| o.render_banded(&s, f, b)) > 0, "{what}");
+            assert!(
+                check(&what, |b| Method::from(o).render_banded(&s, f, b).unwrap()) > 0,
+                "{what}"
+            );
         }
     }
 }
@@ -202,7 +208,10 @@ fn records_are_bit_identical_for_any_threads_and_bands() {
             };
             let what = format!("{spec} {f} {name}");
             assert!(
-                check_counting(&what, counters, |b| o.render_banded(&s, f, b)) > 0,
+                check_counting(&what, counters, |b| Method::from(o)
+                    .render_banded(&s, f, b)
+                    .unwrap())
+                    > 0,
                 "{what}"
             );
         }
@@ -223,7 +232,10 @@ fn priority_is_bit_identical_for_any_threads_and_bands() {
             // Bytes include the bands' polygon lists: not compared.
             let counters = |r: &Rendered| vec![r.stats.samples, r.stats.fragments];
             assert!(
-                check_counting(&what, counters, |b| o.render_banded(&s, f, b)) > 0,
+                check_counting(&what, counters, |b| Method::from(o)
+                    .render_banded(&s, f, b)
+                    .unwrap())
+                    > 0,
                 "{what}"
             );
         }
@@ -232,11 +244,11 @@ fn priority_is_bit_identical_for_any_threads_and_bands() {
 
 #[test]
 fn render_uses_the_fixed_bands() {
-    // `Renderer::render` is `render_banded(BAND_ROWS)`, whatever the pool.
+    // `Method::render` is `render_banded(BAND_ROWS)`, whatever the pool.
     let s = screen("layers-20k", 200, 190);
-    let o = ScanlineOptions { subscanlines: 2 };
-    let a = in_pool(2, || o.render(&s, Filter::Tent2));
-    let b = in_pool(1, || o.render_banded(&s, Filter::Tent2, BAND_ROWS));
+    let o = Method::Scanline(ScanlineOptions { subscanlines: 2 });
+    let a = in_pool(2, || o.render(&s, Filter::Tent2).unwrap());
+    let b = in_pool(1, || o.render_banded(&s, Filter::Tent2, BAND_ROWS).unwrap());
     assert_eq!(bits(&a.image), bits(&b.image));
     assert_eq!(a.stats.segments, b.stats.segments);
     assert!(a.stats.segments > 1000, "{}", a.stats.segments);

@@ -103,7 +103,7 @@ pub fn run(args: RenderArgs) -> Result<(), Box<dyn std::error::Error>> {
     prefilter::raster::check_image_size(scene.width, scene.height)?;
     let screen = project(&scene, scene.width, scene.height);
     let start = Instant::now();
-    let rendered = method.render(&screen, args.view.filter);
+    let rendered = method.render(&screen, args.view.filter)?;
     let elapsed = start.elapsed();
     let output = args
         .output

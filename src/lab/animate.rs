@@ -225,11 +225,11 @@ pub fn animate_screens(
         let f: Vec<LinearImage> = screens
             .iter()
             .map(|s| {
-                let r = m.render(s, filter);
+                let r = m.render(s, filter)?;
                 label = r.stats.method;
-                r.image
+                Ok(r.image)
             })
-            .collect();
+            .collect::<Result<_, LabError>>()?;
         let reference_frames = frames.first().unwrap_or(&f);
         let t = track(
             m.spec(),

@@ -66,7 +66,7 @@ pub fn compare(
 ) -> Result<Comparison, LabError> {
     let filter = options.filter;
     let reference = reference_method(options.reference_samples);
-    let (ref_render, ref_times) = time_renders(&reference, screen, filter, 1);
+    let (ref_render, ref_times) = time_renders(&reference, screen, filter, 1)?;
     let ref_image = ref_render.image.clone();
 
     let point_listed = options.methods.contains(&Method::Point);
@@ -79,7 +79,7 @@ pub fn compare(
     }
     let mut renders: Vec<(&Method, Rendered, Vec<Duration>)> = timed
         .iter()
-        .zip(time_rounds(&timed, screen, filter, options.repeats))
+        .zip(time_rounds(&timed, screen, filter, options.repeats)?)
         .map(|(&m, (r, t))| (m, r, t))
         .collect();
     let point_times = renders

@@ -10,7 +10,7 @@ use serde::Serialize;
 
 use crate::filter::Filter;
 use crate::geometry::ScreenScene;
-use crate::raster::Method;
+use crate::raster::{Method, RenderError};
 
 /// The default step, pixels.
 pub const DEFAULT_DELTA: f64 = 1.0 / 64.0;
@@ -56,13 +56,13 @@ pub fn continuity(
     delta: f64,
     steps: usize,
     direction: DVec2,
-) -> Continuity {
+) -> Result<Continuity, RenderError> {
     let dir = direction.normalize_or(DVec2::X);
-    let mut prev = method.render(screen, filter).image;
+    let mut prev = method.render(screen, filter)?.image;
     let (mut max_all, mut mean_sum) = (0.0f64, 0.0f64);
     for k in 1..=steps {
         let moved = translate(screen, dir * (delta * k as f64));
-        let img = method.render(&moved, filter).image;
+        let img = method.render(&moved, filter)?.image;
         let (mut max, mut sum) = (0.0f64, 0.0f64);
         for (a, b) in img.pixels.iter().zip(&prev.pixels) {
             let d = f64::from((*a - *b).abs().max_element());
@@ -73,7 +73,7 @@ pub fn continuity(
         mean_sum += sum / img.pixels.len().max(1) as f64 / delta;
         prev = img;
     }
-    Continuity {
+    Ok(Continuity {
         spec: method.spec(),
         delta,
         steps,
@@ -83,7 +83,7 @@ pub fn continuity(
         } else {
             mean_sum / steps as f64
         },
-    }
+    })
 }
 
 #[cfg(test)]

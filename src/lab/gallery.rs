@@ -77,22 +77,25 @@ pub fn gallery(options: &GalleryOptions) -> Result<Gallery, LabError> {
             slender = Some(screen);
         }
     }
-    let continuity = slender.map_or_else(Vec::new, |screen| {
-        options
-            .methods
-            .iter()
-            .map(|m| {
-                continuity(
-                    m,
-                    &screen,
-                    options.filter,
-                    DEFAULT_DELTA,
-                    DEFAULT_STEPS,
-                    DEFAULT_DIRECTION,
-                )
-            })
-            .collect()
-    });
+    let continuity = slender.map_or_else(
+        || Ok(Vec::new()),
+        |screen| {
+            options
+                .methods
+                .iter()
+                .map(|m| {
+                    continuity(
+                        m,
+                        &screen,
+                        options.filter,
+                        DEFAULT_DELTA,
+                        DEFAULT_STEPS,
+                        DEFAULT_DIRECTION,
+                    )
+                })
+                .collect::<Result<Vec<_>, _>>()
+        },
+    )?;
     Ok(Gallery {
         comparisons,
         continuity,

@@ -12,7 +12,7 @@ use crate::filter::Filter;
 use crate::geometry::ScreenScene;
 use crate::imaging::LinearImage;
 use crate::metrics::{ErrorReport, PixelMask, SeamSpec, footprint_inside};
-use crate::raster::{Method, Rendered};
+use crate::raster::{Method, RenderError, Rendered};
 use crate::scene::Rgb;
 
 use super::LabError;
@@ -74,9 +74,9 @@ pub fn time_renders(
     screen: &ScreenScene,
     filter: Filter,
     repeats: usize,
-) -> (Rendered, Vec<Duration>) {
-    let mut timed = time_rounds(&[method], screen, filter, repeats);
-    timed.pop().expect("one method")
+) -> Result<(Rendered, Vec<Duration>), RenderError> {
+    let mut timed = time_rounds(&[method], screen, filter, repeats)?;
+    Ok(timed.pop().expect("one method"))
 }
 
 /// Renders each of `methods` `repeats` times (at least once) in interleaved rounds — every
@@ -87,7 +87,10 @@ pub fn time_rounds(
     screen: &ScreenScene,
     filter: Filter,
     repeats: usize,
-) -> Vec<(Rendered, Vec<Duration>)> {
+) -> Result<Vec<(Rendered, Vec<Duration>)>, RenderError> {
+    for method in methods {
+        method.validate(screen)?;
+    }
     let mut out: Vec<(Option<Rendered>, Vec<Duration>)> = methods
         .iter()
         .map(|_| (None, Vec::with_capacity(repeats.max(1))))
@@ -97,14 +100,15 @@ pub fn time_rounds(
             // The previous render is freed first, as a long-running caller would.
             *last = None;
             let start = Instant::now();
-            let r = method.render(screen, filter);
+            let r = method.render(screen, filter)?;
             times.push(start.elapsed());
             *last = Some(r);
         }
     }
-    out.into_iter()
+    Ok(out
+        .into_iter()
         .map(|(last, times)| (last.expect("at least one round"), times))
-        .collect()
+        .collect())
 }
 
 /// The median over rounds of `times[k] / baseline[k]`: the time relative to a baseline
@@ -207,7 +211,7 @@ pub fn measure(
     point_median_s: f64,
     seam: Option<&(Rgb, PixelMask)>,
 ) -> Result<(Measurement, LinearImage), LabError> {
-    let (rendered, times) = time_renders(method, screen, filter, repeats);
+    let (rendered, times) = time_renders(method, screen, filter, repeats)?;
     let report = ErrorReport::compare(
         &rendered.image,
         reference,
@@ -316,14 +320,14 @@ mod tests {
             glam::Vec3::ONE,
         );
         let methods = [Method::Point, "records".parse::<Method>().unwrap()];
-        let timed = time_rounds(&[&methods[0], &methods[1]], &scene, Filter::Box, 3);
+        let timed = time_rounds(&[&methods[0], &methods[1]], &scene, Filter::Box, 3).unwrap();
         assert_eq!(timed.len(), 2);
         for ((rendered, times), m) in timed.iter().zip(&methods) {
             assert_eq!(times.len(), 3);
-            assert_eq!(rendered.image, m.render(&scene, Filter::Box).image);
+            assert_eq!(rendered.image, m.render(&scene, Filter::Box).unwrap().image);
         }
         assert_eq!(
-            time_rounds(&[&methods[0]], &scene, Filter::Box, 0)[0]
+            time_rounds(&[&methods[0]], &scene, Filter::Box, 0).unwrap()[0]
                 .1
                 .len(),
             1

@@ -68,6 +68,8 @@ pub enum LabError {
     Scene(#[from] crate::scene::source::SceneError),
     #[error(transparent)]
     Size(#[from] crate::raster::SizeError),
+    #[error(transparent)]
+    Render(#[from] crate::raster::RenderError),
     #[error("JSON: {0}")]
     Json(#[from] serde_json::Error),
     #[error("chart {path}: {reason}")]

@@ -333,7 +333,7 @@ pub fn run(options: &ScalingOptions, progress: &ProgressBar) -> Result<ScalingRe
         &project(&scaling_scene(32, 32, 64.0), 32, 32),
         filter,
         1,
-    );
+    )?;
     let mut rows = Vec::new();
     for (study, w, h, asked) in points {
         let where_ = format!("{} {w}x{h} {} triangles", study.name(), sig3(asked));
@@ -342,7 +342,7 @@ pub fn run(options: &ScalingOptions, progress: &ProgressBar) -> Result<ScalingRe
         let first = rows.len();
         for m in &options.methods {
             progress.set_message(format!("{where_}: {}", short_spec(&m.spec())));
-            rows.push(row(study, m, &screen, filter, asked, repeats));
+            rows.push(row(study, m, &screen, filter, asked, repeats)?);
             progress.inc(1);
         }
         let zbuffer_bytes = plain_zbuffer_bytes(screen.pixel_count()) as u64;
@@ -374,12 +374,12 @@ fn row(
     filter: Filter,
     asked: f64,
     repeats: usize,
-) -> ScalingRow {
-    let (rendered, times) = time_renders(method, screen, filter, repeats);
+) -> Result<ScalingRow, LabError> {
+    let (rendered, times) = time_renders(method, screen, filter, repeats)?;
     let (median, min, max) = spread(&times);
     let s = rendered.stats;
     let pixels = screen.pixel_count() as u64;
-    ScalingRow {
+    Ok(ScalingRow {
         study,
         spec: method.spec(),
         name: short_spec(&method.spec()),
@@ -405,7 +405,7 @@ fn row(
         fragments: s.fragments,
         overflows: s.overflows,
         phases: s.phases,
-    }
+    })
 }
 
 /// The fits of every method (in `methods` order) in every study that has rows.

@@ -195,7 +195,7 @@ pub fn run(options: &SweepOptions, progress: &ProgressBar) -> Result<SweepResult
         let screen = project(&scene, w, h);
         for &filter in &options.filters {
             progress.set_message(format!("{name} {filter} reference"));
-            let (r, times) = time_renders(&reference, &screen, filter, 1);
+            let (r, times) = time_renders(&reference, &screen, filter, 1)?;
             progress.inc(1);
             references.push(ReferenceRun {
                 scene: name.clone(),
@@ -210,7 +210,8 @@ pub fn run(options: &SweepOptions, progress: &ProgressBar) -> Result<SweepResult
                 None
             } else {
                 progress.set_message(format!("{name} {filter} point (baseline)"));
-                let t = spread(&time_renders(&Method::Point, &screen, filter, options.repeats).1).0;
+                let t =
+                    spread(&time_renders(&Method::Point, &screen, filter, options.repeats)?.1).0;
                 progress.inc(1);
                 Some(t)
             };

@@ -141,15 +141,114 @@ pub fn check_image_size(width: u32, height: u32) -> Result<(), SizeError> {
     Ok(())
 }
 
-/// A rendering method: renders a screen scene with a reconstruction filter.
-pub trait Renderer {
+/// Why a render was refused. Every check runs before anything is allocated or drawn, so
+/// no input reaches a method's internals in a state they would panic on.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum RenderError {
+    /// The image is empty or larger than [`MAX_PIXELS`].
+    #[error(transparent)]
+    Size(#[from] SizeError),
+    /// A knob outside its documented range (see [`spec`]).
+    #[error(transparent)]
+    Knob(#[from] spec::KnobError),
+    /// The screen scene breaks an invariant the methods rely on (see [`check_scene`]).
+    #[error("scene polygon {polygon}: {reason}")]
+    Scene { polygon: usize, reason: String },
+}
+
+/// Checks what every method assumes of a [`ScreenScene`], as [`geometry::project`]
+/// (crate::geometry::project) produces it: each polygon has at least three vertices with
+/// finite positions, depths and colours, finite depth and colour planes, positive
+/// (screen-clockwise) area and a convex outline; the ids are a permutation of the indices,
+/// and with `ids_in_order` (methods that tag edges) `polygons[k].id == k`.
+pub fn check_scene(scene: &ScreenScene, ids_in_order: bool) -> Result<(), RenderError> {
+    let n = scene.polygons.len();
+    let bad = |polygon: usize, reason: String| RenderError::Scene { polygon, reason };
+    let mut seen = vec![false; n];
+    for (k, poly) in scene.polygons.iter().enumerate() {
+        let id = poly.id as usize;
+        if id >= n || std::mem::replace(&mut seen[id], true) {
+            return Err(bad(
+                k,
+                format!("id {id} is out of range or repeated ({n} polygons)"),
+            ));
+        }
+        if ids_in_order && id != k {
+            return Err(bad(
+                k,
+                format!("has id {id}; this method needs polygons[k].id == k"),
+            ));
+        }
+        if poly.vertices.len() < 3 {
+            return Err(bad(k, format!("has {} vertices", poly.vertices.len())));
+        }
+        if let Some(v) = poly
+            .vertices
+            .iter()
+            .position(|v| !(v.pos.is_finite() && v.z.is_finite() && v.color.is_finite()))
+        {
+            return Err(bad(
+                k,
+                format!("vertex {v} has a NaN or infinite position, depth or colour"),
+            ));
+        }
+        let (d, c) = (&poly.depth, &poly.color);
+        let planes = [d.a, d.b, d.c]
+            .into_iter()
+            .chain([c.r, c.g, c.b].into_iter().flat_map(|p| [p.a, p.b, p.c]));
+        if !planes.into_iter().all(f64::is_finite) {
+            return Err(bad(k, "has a NaN or infinite depth or colour plane".into()));
+        }
+        if !convex_clockwise(poly) {
+            return Err(bad(
+                k,
+                "is not convex with positive (screen-clockwise) area".into(),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// True when every turn of the outline is clockwise on the screen (y down) or straight, the
+/// area is positive and the edge directions sweep one turn (`dx` changes sign at most
+/// twice), which together make a convex polygon; allocation-free, a few flops per vertex.
+fn convex_clockwise(poly: &crate::geometry::ScreenPolygon) -> bool {
+    let v = &poly.vertices;
+    let n = v.len();
+    let (mut area, mut flips, mut last_dx) = (0.0, 0, 0.0f64);
+    for i in 0..n {
+        let (a, b, c) = (v[i].pos, v[(i + 1) % n].pos, v[(i + 2) % n].pos);
+        if (b - a).perp_dot(c - b) < 0.0 {
+            return false;
+        }
+        area += a.perp_dot(b);
+        let dx = b.x - a.x;
+        if dx != 0.0 {
+            flips += usize::from(last_dx != 0.0 && dx.signum() != last_dx.signum());
+            last_dx = dx;
+        }
+    }
+    // The sign of the first edge against the last closes the loop.
+    let first_dx = (0..n)
+        .map(|i| v[(i + 1) % n].pos.x - v[i].pos.x)
+        .find(|&dx| dx != 0.0);
+    if let Some(dx) = first_dx {
+        flips += usize::from(dx.signum() != last_dx.signum());
+    }
+    area > 0.0 && flips <= 2
+}
+
+/// The method internals behind [`Method`]: infallible, for options and scenes that passed
+/// [`Method::validate`].
+pub(crate) trait Renderer {
     /// Short name with parameters, for tables and file names.
     fn label(&self) -> String;
     /// Renders `scene` filtered by `filter`.
     fn render(&self, scene: &ScreenScene, filter: Filter) -> Rendered;
 }
 
-/// Every method with its options; `Method::render` dispatches.
+/// Every method with its options; `Method::render` validates, then dispatches.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Method {
     /// Crow's conventional tiler: one sample at each pixel centre (Fig. 11).
@@ -168,6 +267,42 @@ pub enum Method {
     Reference(reference::ReferenceOptions),
 }
 
+impl From<point::PointSampler> for Method {
+    fn from(_: point::PointSampler) -> Self {
+        Method::Point
+    }
+}
+
+impl From<supersample::SupersampleOptions> for Method {
+    fn from(o: supersample::SupersampleOptions) -> Self {
+        Method::Supersample(o)
+    }
+}
+
+impl From<scanline::ScanlineOptions> for Method {
+    fn from(o: scanline::ScanlineOptions) -> Self {
+        Method::Scanline(o)
+    }
+}
+
+impl From<records::RecordsOptions> for Method {
+    fn from(o: records::RecordsOptions) -> Self {
+        Method::Records(o)
+    }
+}
+
+impl From<priority::PriorityOptions> for Method {
+    fn from(o: priority::PriorityOptions) -> Self {
+        Method::Priority(o)
+    }
+}
+
+impl From<reference::ReferenceOptions> for Method {
+    fn from(o: reference::ReferenceOptions) -> Self {
+        Method::Reference(o)
+    }
+}
+
 impl Method {
     fn renderer(&self) -> &dyn Renderer {
         match self {
@@ -180,9 +315,58 @@ impl Method {
         }
     }
 
-    /// Renders with this method.
-    pub fn render(&self, scene: &ScreenScene, filter: Filter) -> Rendered {
-        self.renderer().render(scene, filter)
+    /// Whether the method indexes per-polygon data by id (it tags edges).
+    fn ids_in_order(&self) -> bool {
+        match self {
+            Method::Records(_) => true,
+            Method::Priority(o) => o.adjacency,
+            _ => false,
+        }
+    }
+
+    /// Everything [`Method::render`] checks before it draws: the image size, every knob
+    /// ([`Method::check`]) and the scene ([`check_scene`]).
+    pub fn validate(&self, scene: &ScreenScene) -> Result<(), RenderError> {
+        check_image_size(scene.width, scene.height)?;
+        self.check()?;
+        check_scene(scene, self.ids_in_order())
+    }
+
+    /// Renders with this method, after [`Method::validate`].
+    ///
+    /// ```
+    /// use prefilter::prelude::*;
+    /// let mut scene = ScreenScene::new(8, 8, Vec3::ZERO);
+    /// scene.push_flat(&[DVec2::new(1.0, 1.0), DVec2::new(7.0, 2.0), DVec2::new(3.0, 7.0)], 0.5, Vec3::ONE);
+    /// let rendered = Method::Point.render(&scene, Filter::Box).unwrap();
+    /// assert_eq!(rendered.image.get(3, 3), Vec3::ONE);
+    /// // A knob out of range is an error, not a panic.
+    /// let bad: Method = Method::Scanline(ScanlineOptions { subscanlines: 0 });
+    /// assert!(matches!(bad.render(&scene, Filter::Box), Err(RenderError::Knob(_))));
+    /// ```
+    pub fn render(&self, scene: &ScreenScene, filter: Filter) -> Result<Rendered, RenderError> {
+        self.validate(scene)?;
+        Ok(self.renderer().render(scene, filter))
+    }
+
+    /// [`Method::render`] with bands of `band_rows` pixel rows (at least 1) where the method
+    /// works in bands; images and counters do not depend on the band height (what the tests
+    /// of band invariance use). The reference has no bands and ignores it.
+    pub fn render_banded(
+        &self,
+        scene: &ScreenScene,
+        filter: Filter,
+        band_rows: u32,
+    ) -> Result<Rendered, RenderError> {
+        self.validate(scene)?;
+        Ok(match self {
+            Method::Point => point::PointSampler.render_banded(scene, band_rows),
+            Method::Supersample(o) => o.render_banded(scene, filter, band_rows),
+            Method::Scanline(o) => o.render_banded(scene, filter, band_rows),
+            Method::Records(o) => o.render_banded(scene, filter, band_rows),
+            Method::Priority(o) => o.render_banded(scene, filter, band_rows),
+            Method::Reference(o) => o.render(scene, filter),
+        })
     }
 
     /// Name and parameters.

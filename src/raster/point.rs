@@ -84,7 +84,7 @@ impl PointSampler {
     /// [`Renderer::render`] with bands of `band_rows` pixel rows (at least 1); the image and
     /// the stats other than times and bytes (one band of scratch keys per thread) do not
     /// depend on `band_rows` or on the thread count.
-    pub fn render_banded(&self, scene: &ScreenScene, band_rows: u32) -> Rendered {
+    pub(crate) fn render_banded(&self, scene: &ScreenScene, band_rows: u32) -> Rendered {
         let mut stats = RenderStats::named(self.label());
         let lattice = SampleLattice::pixel_centres(scene.width, scene.height);
         let width = scene.width as usize;

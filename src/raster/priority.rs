@@ -92,7 +92,12 @@ impl PriorityOptions {
     /// parallel: each band takes the polygons that reach it in the global back-to-front order
     /// and composites only into its own rows, so every pixel sees the same polygons in the
     /// same order — the image does not depend on `band_rows` or on the thread count.
-    pub fn render_banded(&self, scene: &ScreenScene, filter: Filter, band_rows: u32) -> Rendered {
+    pub(crate) fn render_banded(
+        &self,
+        scene: &ScreenScene,
+        filter: Filter,
+        band_rows: u32,
+    ) -> Rendered {
         let band_rows = band_rows.max(1);
         let mut stats = RenderStats::named(self.label());
         let coverage = Coverage::new(filter, self.coverage).expect("validated coverage mode");

@@ -256,7 +256,12 @@ impl Renderer for ScanlineOptions {
 impl ScanlineOptions {
     /// [`Renderer::render`] with bands of `band_rows` pixel rows (at least 1); the image and
     /// the stats other than times do not depend on `band_rows` or on the thread count.
-    pub fn render_banded(&self, scene: &ScreenScene, filter: Filter, band_rows: u32) -> Rendered {
+    pub(crate) fn render_banded(
+        &self,
+        scene: &ScreenScene,
+        filter: Filter,
+        band_rows: u32,
+    ) -> Rendered {
         let mut stats = RenderStats::named(self.label());
         let (w, h) = (scene.width as usize, scene.height as usize);
         let mut color = vec![[0.0; 3]; w * h];

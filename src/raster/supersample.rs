@@ -435,7 +435,12 @@ impl SupersampleOptions {
     /// [`Renderer::render`] with bands of `band_rows` pixel rows (at least 1); the image and
     /// the stats other than times and bytes (one band of scratch keys per thread) do not
     /// depend on `band_rows` or on the thread count.
-    pub fn render_banded(&self, scene: &ScreenScene, filter: Filter, band_rows: u32) -> Rendered {
+    pub(crate) fn render_banded(
+        &self,
+        scene: &ScreenScene,
+        filter: Filter,
+        band_rows: u32,
+    ) -> Rendered {
         let mut stats = RenderStats::named(self.label_for(filter));
         if let SamplePattern::Grid(n) | SamplePattern::Jittered(n) = self.pattern
             && !(1..=MAX_GRID).contains(&n)

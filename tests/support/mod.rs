@@ -41,6 +41,7 @@ pub fn run(spec: &str, scene: &ScreenScene, filter: Filter) -> Rendered {
     spec.parse::<Method>()
         .unwrap_or_else(|e| panic!("{e}"))
         .render(scene, filter)
+        .unwrap()
 }
 
 /// The image of [`run`].

@@ -304,7 +304,12 @@ impl RecordsOptions {
     /// after tagging runs band by band in parallel. The image and the counters do not depend
     /// on `band_rows` or on the thread count; `bytes` does, a little, by the bands' lists of
     /// polygons that reach tagged pixels.
-    pub fn render_banded(&self, scene: &ScreenScene, filter: Filter, band_rows: u32) -> Rendered {
+    pub(crate) fn render_banded(
+        &self,
+        scene: &ScreenScene,
+        filter: Filter,
+        band_rows: u32,
+    ) -> Rendered {
         let band_rows = band_rows.max(1);
         let mut stats = RenderStats::named(self.label());
         let coverage = Coverage::new(filter, self.coverage).expect("validated coverage mode");
