@@ -2,7 +2,7 @@
 //! write to each page of it is a page fault (1.5–2.5 µs a page here, against 0.4 µs to write
 //! it again): filled by one thread, a 1920×1080 colour and depth buffer took about 18 ms,
 //! filled by two about 10 ms. Buffers needed only while a band is drawn are band scratch
-//! instead (`raster::point::reset_scratch`).
+//! instead (`raster::bands::reset_scratch`).
 
 use rayon::prelude::*;
 

@@ -9,7 +9,7 @@ use prefilter::geometry::clip::{intersect, is_convex, rect, signed_area, subtrac
 use prefilter::scene::patterns::{self, CHORD_ERROR_PX, Pattern};
 use prefilter::scene::{Mesh, Projection, Scene};
 
-const NAMES: [&str; 17] = [
+const NAMES: [&str; 18] = [
     "crow-parabolas",
     "slender-triangle",
     "picket-fence",
@@ -24,6 +24,7 @@ const NAMES: [&str; 17] = [
     "deep-stack",
     "crease-mesh",
     "cyclic-overlap",
+    "coplanar-decals",
     "horizontal-edge",
     "mesh-field",
     "layers-20k",

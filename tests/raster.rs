@@ -6,9 +6,10 @@
 use glam::{DVec2, Vec3};
 use prefilter::filter::Filter;
 use prefilter::geometry::clip::{intersect, is_convex, rect, signed_area};
-use prefilter::geometry::{Plane, ScreenScene};
+use prefilter::geometry::{Plane, ScreenPolygon, ScreenScene};
 use prefilter::raster::edges::{self, SampleLattice};
 use prefilter::raster::supersample::{DownFilter, JITTER_TILE, SamplePattern, SupersampleOptions};
+use prefilter::raster::ties::tie_order;
 use prefilter::raster::{Method, RenderError};
 use proptest::prelude::*;
 
@@ -190,7 +191,7 @@ fn renderers() -> Vec<Method> {
 }
 
 #[test]
-fn depth_test_is_order_independent_with_ties_to_the_lower_id() {
+fn depth_test_is_order_independent_with_ties_in_the_tie_order() {
     let v = DVec2::new;
     let mut scene = ScreenScene::new(20, 16, Vec3::ZERO);
     let red = Vec3::new(1.0, 0.0, 0.0);
@@ -226,6 +227,16 @@ fn depth_test_is_order_independent_with_ties_to_the_lower_id() {
     reversed.polygons.reverse(); // ids travel with the polygons
     let mut rotated = scene.clone();
     rotated.polygons.rotate_left(2);
+    // At equal depth the polygon first in the tie order is in front.
+    let p = &scene.polygons;
+    let first = |a: usize, b: usize| {
+        if tie_order(&p[a], &p[b]).is_lt() {
+            a
+        } else {
+            b
+        }
+    };
+    let colour = |k: usize| p[k].vertices[0].color;
     for r in renderers() {
         let a = r.render(&scene, Filter::Box).unwrap().image;
         assert_eq!(
@@ -240,13 +251,13 @@ fn depth_test_is_order_independent_with_ties_to_the_lower_id() {
             "{}",
             r.label()
         );
-        // Pixels well inside: red over green; red (id 1) over blue (id 2) at equal depth; the
-        // first sloped square (id 3) over the second (id 4) on the shared plane.
+        // Pixels well inside: red over green; red (1) or blue (2) at equal depth; one sloped
+        // square (3 or 4) over the other on the shared plane.
         assert_eq!(a.get(5, 4), red, "{}", r.label());
-        assert_eq!(a.get(8, 7), red, "{}", r.label());
+        assert_eq!(a.get(8, 7), colour(first(1, 2)), "{}", r.label());
         assert_eq!(a.get(12, 12), blue, "{}", r.label());
         assert_eq!(a.get(2, 2), green, "{}", r.label());
-        assert_eq!(a.get(15, 3), green, "{}", r.label());
+        assert_eq!(a.get(15, 3), colour(first(3, 4)), "{}", r.label());
         assert_eq!(a.get(18, 3), red, "{}", r.label());
         assert_eq!(a.get(18, 14), Vec3::ZERO, "{}", r.label());
     }
@@ -273,15 +284,17 @@ fn point_sampler_matches_a_naive_nearest_polygon_search() {
     'pixels: for j in 0..20 {
         for i in 0..24 {
             let p = DVec2::new(i as f64 + 0.5, j as f64 + 0.5);
-            let mut best: Option<(f64, u32, Vec3)> = None;
+            let mut best: Option<(f64, &ScreenPolygon, Vec3)> = None;
             for poly in &scene.polygons {
                 match naive_inside(&poly.point_vec(), p) {
                     None => continue 'pixels,
                     Some(false) => {}
                     Some(true) => {
                         let z = poly.depth.at(p.x, p.y);
-                        if best.is_none_or(|(bz, bid, _)| (z, poly.id) < (bz, bid)) {
-                            best = Some((z, poly.id, poly.color.at(p.x, p.y)));
+                        if best.is_none_or(|(bz, b, _)| {
+                            z < bz || z == bz && tie_order(poly, b).is_lt()
+                        }) {
+                            best = Some((z, poly, poly.color.at(p.x, p.y)));
                         }
                     }
                 }

@@ -7,10 +7,11 @@
 use prefilter::filter::Filter;
 use prefilter::geometry::{ScreenScene, project};
 use prefilter::imaging::LinearImage;
+use prefilter::raster::bands::BAND_ROWS;
 use prefilter::raster::edges::{self, SampleLattice, ShaderInterpolator};
-use prefilter::raster::point::{BAND_ROWS, DepthKey};
 use prefilter::raster::scanline::ScanlineOptions;
 use prefilter::raster::supersample::{DownFilter, SamplePattern, SupersampleOptions};
+use prefilter::raster::ties::tie_order;
 use prefilter::raster::{Method, Rendered};
 use prefilter::scene::patterns;
 
@@ -100,19 +101,25 @@ fn check_counting(
         .count()
 }
 
-/// The sequential z-buffer of the point sampler's module doc, without bands or threads.
+/// The sequential z-buffer of the point sampler's module doc, without bands or threads: per
+/// pixel the nearest `f32` depth, equal depths to the polygon first in the tie order.
 fn naive_point(scene: &ScreenScene) -> LinearImage {
     let lattice = SampleLattice::pixel_centres(scene.width, scene.height);
     let mut image = LinearImage::filled(scene.width, scene.height, scene.background);
-    let mut keys = vec![DepthKey::BACKGROUND; lattice.len()];
-    for poly in &scene.polygons {
+    let mut front: Vec<Option<(f32, usize)>> = vec![None; lattice.len()];
+    for (k, poly) in scene.polygons.iter().enumerate() {
         let shader = ShaderInterpolator::new(poly, &lattice);
         edges::walk(poly, &lattice, |span| {
             shader.shade(span, |m, z, c| {
                 let i = span.row as usize * scene.width as usize + m as usize;
-                let key = DepthKey::new(z, poly.id);
-                if key < keys[i] {
-                    keys[i] = key;
+                let z = z as f32;
+                let wins = front[i].is_none_or(|(held, p)| {
+                    z.total_cmp(&held)
+                        .then_with(|| tie_order(poly, &scene.polygons[p]))
+                        .is_lt()
+                });
+                if wins {
+                    front[i] = Some((z, k));
                     image.pixels[i] = c;
                 }
             });

@@ -324,7 +324,7 @@ impl LatticePlane {
 /// samples of a span. Per row it takes the planes' values at column 0 of the lattice and adds
 /// `m` times the per-column increment, so the value at a sample depends only on the plane and
 /// the sample — two polygons with the same plane get bit-identical depths where they meet, and
-/// depth ties then fall to the polygon id (DESIGN §1), never to rounding.
+/// depth ties then fall to the tie order (DESIGN §1, [`super::ties`]), never to rounding.
 #[derive(Clone, Copy, Debug)]
 pub struct ShaderInterpolator {
     depth: LatticePlane,

@@ -2,6 +2,7 @@
 //! [`Filter`], and returns a [`Rendered`] image with honest [`RenderStats`]. A new method is
 //! one file here and one variant of [`Method`].
 
+pub mod bands;
 pub mod edges;
 pub mod point;
 pub mod priority;
@@ -10,6 +11,7 @@ pub mod reference;
 pub mod scanline;
 pub mod spec;
 pub mod supersample;
+pub mod ties;
 
 use std::time::Duration;
 

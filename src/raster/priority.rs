@@ -4,7 +4,8 @@
 //! filtering tiler (Fig. 12) giving `F`.
 //!
 //! Sort key: the polygon's farthest vertex depth, farthest first (Newell–Newell–Sancha's
-//! initial order, without their overlap tests), ties by polygon id.
+//! initial order, without their overlap tests); equal depths in the tie order
+//! ([`super::ties`]) reversed, so that the polygon in front at a tie is composited last.
 //!
 //! Where it is wrong, by construction:
 //! - **seams** where polygons share an edge: two halves of coverage ½ composite to ¾, not 1,
@@ -22,8 +23,9 @@ use glam::DVec2;
 
 use rayon::prelude::*;
 
+use super::bands::{BAND_ROWS, band_range, bin_by_band_in};
 use super::edges::{SampleLattice, walk};
-use super::point::{BAND_ROWS, band_range, bin_by_band_in};
+use super::ties::{tie_key, tie_order_keyed};
 use super::{RenderStats, Rendered, Renderer};
 use crate::coverage::tiler::FilterTiler;
 use crate::coverage::{Coverage, CoverageMode};
@@ -56,19 +58,25 @@ impl Default for PriorityOptions {
     }
 }
 
-/// Back-to-front order: farthest vertex depth first, ties by polygon id.
+/// Back-to-front order: farthest vertex depth first, equal depths last in the tie order
+/// first (the polygon in front at a tie comes last).
 pub fn back_to_front(scene: &ScreenScene) -> Vec<usize> {
-    let far: Vec<f64> = scene
+    let keys: Vec<(f64, u64)> = scene
         .polygons
         .par_iter()
-        .map(|p| p.vertices.iter().map(|v| v.z).fold(f64::MIN, f64::max))
+        .map(|p| {
+            let far = p.vertices.iter().map(|v| v.z).fold(f64::MIN, f64::max);
+            (far, tie_key(p))
+        })
         .collect();
     let mut order: Vec<usize> = (0..scene.polygons.len()).collect();
-    // A total order (ties by id), so the parallel sort has one result.
+    // A total order of the polygons' data (identical polygons composite alike), so the
+    // parallel sort has one result whatever the input order.
+    let polys = &scene.polygons;
     order.par_sort_by(|&a, &b| {
-        far[b]
-            .total_cmp(&far[a])
-            .then(scene.polygons[a].id.cmp(&scene.polygons[b].id))
+        let ((fa, ka), (fb, kb)) = (keys[a], keys[b]);
+        fb.total_cmp(&fa)
+            .then_with(|| tie_order_keyed(kb, &polys[b], ka, &polys[a]))
     });
     order
 }

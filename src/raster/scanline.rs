@@ -9,7 +9,9 @@
 //!    passes vertices, gives every polygon's span `[xl, xr]` with its depth and colour along the
 //!    line (planes restricted to the line: linear in `x`);
 //! 2. the exact 1-D visible segments are the lower envelope of those spans, split where two
-//!    polygons' depths cross (so interpenetration and cyclic overlap are handled);
+//!    polygons' depths cross (so interpenetration and cyclic overlap are handled); where depths
+//!    are equal, the tie order ([`super::ties`]) decides, so the image does not depend on the
+//!    order of the polygons;
 //! 3. each visible segment is a rectangle `[x0, x1] × [y − ½/n, y + ½/n]`, splatted with
 //!    equation (5) into every pixel whose footprint it reaches. Its intensity is linear in `x`
 //!    (Gouraud), so the splat uses the partial sum `S` and the first moment `M` of the kernel,
@@ -34,10 +36,11 @@ use std::ops::Range;
 use glam::DVec2;
 use rayon::prelude::*;
 
-use super::point::{BAND_ROWS, band_range, bin_by_band};
+use super::bands::{BAND_ROWS, band_range, bin_by_band};
+use super::ties::{tie_key, tie_order_keyed};
 use super::{RenderStats, Rendered, Renderer};
 use crate::filter::Filter;
-use crate::geometry::{PolygonId, ScreenPolygon, ScreenScene};
+use crate::geometry::{ScreenPolygon, ScreenScene};
 use crate::imaging::LinearImage;
 
 /// Options of the scanline method.
@@ -67,13 +70,31 @@ struct LineSpan {
     z0: f64,
     dz: f64,
     poly: usize,
-    id: PolygonId,
+    /// The polygon's [`tie_key`].
+    tie: u64,
 }
 
 impl LineSpan {
     #[inline]
     fn z(&self, x: f64) -> f64 {
         self.z0 + self.dz * x
+    }
+
+    /// Whether `self` is in front of `other` where their depths are equal at `x`: the one
+    /// nearer to the right of `x` (the smaller slope), then the tie order.
+    #[inline]
+    fn wins_tie(&self, other: &LineSpan, polys: &[ScreenPolygon]) -> bool {
+        self.dz < other.dz
+            || self.dz == other.dz
+                && tie_order_keyed(self.tie, &polys[self.poly], other.tie, &polys[other.poly])
+                    .is_lt()
+    }
+
+    /// Whether `self` is in front of `other` at `x`.
+    #[inline]
+    fn nearer(&self, other: &LineSpan, x: f64, polys: &[ScreenPolygon]) -> bool {
+        let (a, b) = (self.z(x), other.z(x));
+        a < b || a == b && self.wins_tie(other, polys)
     }
 }
 
@@ -89,6 +110,8 @@ struct Segment {
 #[derive(Clone, Debug)]
 struct ActivePolygon {
     poly: usize,
+    /// The polygon's [`tie_key`].
+    tie: u64,
     /// Vertex indices of the current left and right edges (from, to).
     left: (usize, usize),
     right: (usize, usize),
@@ -108,6 +131,7 @@ impl ActivePolygon {
         // Screen-clockwise order: the vertex before the top starts the left chain.
         Self {
             poly,
+            tie: tie_key(p),
             left: (top, (top + n - 1) % n),
             right: (top, (top + 1) % n),
             y_bottom,
@@ -152,7 +176,8 @@ struct EnvelopeScratch {
 }
 
 /// Appends the lower envelope of `spans` (nearest depth wins; equal depth: the one nearer to
-/// the right, then the lower polygon id) to `out`, merging touching pieces of one polygon.
+/// the right, then the tie order, [`LineSpan::wins_tie`]) to `out`, merging touching pieces of
+/// one polygon. `polys` are the scene's polygons, which the spans index.
 ///
 /// Between consecutive span ends the candidates are the spans over the interval's midpoint.
 /// The midpoints increase, so the candidate set is kept incrementally — spans enter in order
@@ -160,7 +185,12 @@ struct EnvelopeScratch {
 /// scan over all spans (the naive twin in the tests) visits it: the same comparisons
 /// in the same order, hence the same segments, in time linear in the spans over each interval
 /// rather than in all spans of the line.
-fn visible_segments(spans: &[LineSpan], s: &mut EnvelopeScratch, out: &mut Vec<Segment>) {
+fn visible_segments(
+    spans: &[LineSpan],
+    polys: &[ScreenPolygon],
+    s: &mut EnvelopeScratch,
+    out: &mut Vec<Segment>,
+) {
     s.events.clear();
     for sp in spans {
         s.events.push(sp.x0);
@@ -175,11 +205,6 @@ fn visible_segments(spans: &[LineSpan], s: &mut EnvelopeScratch, out: &mut Vec<S
         .sort_by(|&i, &j| spans[i].x0.total_cmp(&spans[j].x0));
     s.active.clear();
     let mut entered = 0;
-    let nearer = |a: &LineSpan, b: &LineSpan, x: f64| {
-        (a.z(x), a.dz, a.id)
-            .partial_cmp(&(b.z(x), b.dz, b.id))
-            .is_some_and(|o| o.is_lt())
-    };
     for w in s.events.windows(2) {
         let (a, b) = (w[0], w[1]);
         if b <= a {
@@ -197,15 +222,25 @@ fn visible_segments(spans: &[LineSpan], s: &mut EnvelopeScratch, out: &mut Vec<S
         let Some(first) = active.next() else {
             continue;
         };
-        let mut cur = *active.fold(first, |best, s| if nearer(s, best, a) { s } else { best });
+        let mut cur = *active.fold(
+            first,
+            |best, s| {
+                if s.nearer(best, a, polys) { s } else { best }
+            },
+        );
         let mut x = a;
         loop {
-            // The earliest point in (x, b) where another span dips below the current one.
+            // The earliest point in (x, b) where another span dips below the current one; of
+            // several there, the one in front just after it.
             let mut next: Option<(f64, LineSpan)> = None;
             for sp in s.active.iter().map(|&i| &spans[i]) {
                 if sp.dz < cur.dz {
                     let xc = (sp.z0 - cur.z0) / (cur.dz - sp.dz);
-                    if xc > x && xc < b && next.is_none_or(|(bx, bs)| (xc, sp.id) < (bx, bs.id)) {
+                    if xc > x
+                        && xc < b
+                        && next
+                            .is_none_or(|(bx, bs)| xc < bx || xc == bx && sp.wins_tie(&bs, polys))
+                    {
                         next = Some((xc, *sp));
                     }
                 }
@@ -421,12 +456,12 @@ impl ScanlineOptions {
                         z0: p.depth.b * y + p.depth.c,
                         dz: p.depth.a,
                         poly: a.poly,
-                        id: p.id,
+                        tie: a.tie,
                     });
                 }
             }
             segments.clear();
-            visible_segments(&spans, &mut envelope, &mut segments);
+            visible_segments(&spans, polys, &mut envelope, &mut segments);
             if owned {
                 segment_count += segments.len() as u64;
             }
@@ -497,7 +532,7 @@ mod tests {
     use super::*;
 
     /// The naive twin of [`visible_segments`]: every span tested against every interval.
-    fn visible_segments_naive(spans: &[LineSpan], out: &mut Vec<Segment>) {
+    fn visible_segments_naive(spans: &[LineSpan], polys: &[ScreenPolygon], out: &mut Vec<Segment>) {
         let mut events = Vec::new();
         for s in spans {
             events.push(s.x0);
@@ -505,11 +540,6 @@ mod tests {
         }
         events.sort_by(f64::total_cmp);
         events.dedup();
-        let nearer = |a: &LineSpan, b: &LineSpan, x: f64| {
-            (a.z(x), a.dz, a.id)
-                .partial_cmp(&(b.z(x), b.dz, b.id))
-                .is_some_and(|o| o.is_lt())
-        };
         for w in events.windows(2) {
             let (a, b) = (w[0], w[1]);
             if b <= a {
@@ -520,7 +550,12 @@ mod tests {
             let Some(first) = active.next() else {
                 continue;
             };
-            let mut cur = *active.fold(first, |best, s| if nearer(s, best, a) { s } else { best });
+            let mut cur = *active.fold(
+                first,
+                |best, s| {
+                    if s.nearer(best, a, polys) { s } else { best }
+                },
+            );
             let mut x = a;
             loop {
                 // The earliest point in (x, b) where another span dips below the current one.
@@ -528,7 +563,11 @@ mod tests {
                 for s in spans.iter().filter(|s| s.x0 <= mid && s.x1 >= mid) {
                     if s.dz < cur.dz {
                         let xc = (s.z0 - cur.z0) / (cur.dz - s.dz);
-                        if xc > x && xc < b && next.is_none_or(|(bx, bs)| (xc, s.id) < (bx, bs.id))
+                        if xc > x
+                            && xc < b
+                            && next.is_none_or(|(bx, bs)| {
+                                xc < bx || xc == bx && s.wins_tie(&bs, polys)
+                            })
                         {
                             next = Some((xc, *s));
                         }
@@ -560,39 +599,54 @@ mod tests {
                 0..40,
             )
         ) {
+            let polys = polygons();
             let spans: Vec<LineSpan> = raw
                 .iter()
                 .enumerate()
                 .map(|(k, &(x, len, z, dz, id, fine))| {
                     let q = if fine { 0.37 } else { 0.5 };
                     let x0 = f64::from(x) * q;
-                    span(x0, x0 + f64::from(len) * q, f64::from(z) * 0.25, f64::from(dz) * 0.125, id + k as u32 % 2)
+                    span(&polys, x0, x0 + f64::from(len) * q, f64::from(z) * 0.25, f64::from(dz) * 0.125, id + k as u32 % 2)
                 })
                 .collect();
             let (mut fast, mut naive) = (Vec::new(), Vec::new());
-            visible_segments(&spans, &mut EnvelopeScratch::default(), &mut fast);
-            visible_segments_naive(&spans, &mut naive);
+            visible_segments(&spans, &polys, &mut EnvelopeScratch::default(), &mut fast);
+            visible_segments_naive(&spans, &polys, &mut naive);
             proptest::prop_assert_eq!(fast, naive);
         }
     }
 
-    fn span(x0: f64, x1: f64, z0: f64, dz: f64, id: u32) -> LineSpan {
+    /// Polygons for the spans to stand for: distinct, so their tie order is strict.
+    fn polygons() -> Vec<ScreenPolygon> {
+        let mut s = ScreenScene::new(8, 8, Vec3::ZERO);
+        for k in 0..8 {
+            let pts = [(k as f64, 0.0), (k as f64 + 1.0, 0.0), (k as f64, 1.0)];
+            s.push_flat(&pts.map(|(x, y)| glam::DVec2::new(x, y)), 0.5, Vec3::ONE);
+        }
+        s.polygons
+    }
+
+    fn span(polys: &[ScreenPolygon], x0: f64, x1: f64, z0: f64, dz: f64, id: u32) -> LineSpan {
         LineSpan {
             x0,
             x1,
             z0,
             dz,
             poly: id as usize,
-            id,
+            tie: tie_key(&polys[id as usize]),
         }
     }
 
     #[test]
     fn envelope_splits_where_depths_cross() {
         // Span 0 rises, span 1 falls: they cross at x = 5.
-        let spans = [span(0.0, 10.0, 0.0, 0.1, 0), span(2.0, 8.0, 1.0, -0.1, 1)];
+        let polys = polygons();
+        let spans = [
+            span(&polys, 0.0, 10.0, 0.0, 0.1, 0),
+            span(&polys, 2.0, 8.0, 1.0, -0.1, 1),
+        ];
         let mut out = Vec::new();
-        visible_segments(&spans, &mut EnvelopeScratch::default(), &mut out);
+        visible_segments(&spans, &polys, &mut EnvelopeScratch::default(), &mut out);
         assert_eq!(
             out,
             vec![

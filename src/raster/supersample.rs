@@ -14,9 +14,9 @@
 //! **Drawing** reuses the conventional tiler ([`edges::walk`]) — no second rasterizer. A grid is
 //! walked once, as a lattice N times finer than the pixels; any other pattern is walked once
 //! per sub-sample offset (and per pixel of the jitter tile), as a lattice with the pixel
-//! spacing shifted by that offset. Visibility is a depth test at each sub-sample with the
-//! [`DepthKey`] of the point sampler: nearest wins, equal depths go to the lower polygon id, so
-//! the image does not depend on drawing order.
+//! spacing shifted by that offset. Visibility is a depth test at each sub-sample in the
+//! z-buffer bands of [`super::bands`]: nearest wins, equal depths go to the polygon first in
+//! the tie order ([`super::ties`]), so the image does not depend on drawing order.
 //!
 //! **Down-filter** ([`DownFilter`]): with `Pattern`, each pixel is the weighted sum of its own
 //! sub-samples with the pattern's weights (equal weights — a box — for grids, RGSS and jitter;
@@ -33,11 +33,10 @@
 //! of triangle ∩ pixel is 0.066, 0.022, 0.0077, 0.0024 at grid:2, 4, 8, 16 (about N^-1.6); the
 //! worst pixel 0.235, 0.099, 0.038, 0.013 (about 1/N, the error of an edge along a sample row).
 //!
-//! **Parallel bands**, as in the point sampler: polygons are binned by bands of
-//! [`BAND_ROWS`] pixel rows, the bands are drawn in parallel, each
-//! keeping the spans whose sub-samples belong to its pixel rows (the walk itself is the
-//! unbanded one), and the down-filter runs in parallel over output rows once every band is
-//! drawn. Nothing depends on the band split or the thread count: the image is bit-identical
+//! **Parallel bands** ([`super::bands`]), as in the point sampler: polygons are binned by bands
+//! of [`BAND_ROWS`] pixel rows, the bands are drawn in parallel, each keeping the spans whose
+//! sub-samples belong to its pixel rows (the walk itself is the unbanded one), and the
+//! down-filter runs in parallel over output rows once every band is drawn. Nothing depends on the band split or the thread count: the image is bit-identical
 //! for any of them ([`SupersampleOptions::render_banded`]).
 //!
 //! Stats: `samples` counts depth tests; `bytes` is the sub-sample colour buffer (12 bytes per
@@ -51,10 +50,9 @@ use std::str::FromStr;
 use glam::DVec3;
 use rayon::prelude::*;
 
+use super::bands::{BAND_ROWS, Bands, DepthKey, ZBand, band_scratch_bytes, bin_by_band};
 use super::edges::{self, SampleLattice, ShaderInterpolator};
-use super::point::{
-    BAND_ROWS, DepthKey, band_range, band_scratch_bytes, bin_by_band, reset_scratch,
-};
+use super::ties::Contender;
 use super::{RenderStats, Rendered, Renderer};
 use crate::buffer;
 use crate::filter::{DiscreteKernel, Filter};
@@ -455,9 +453,7 @@ impl SupersampleOptions {
         let sub_count = scene.pixel_count() * spp;
         let mut colors = buffer::filled(scene.background, sub_count);
         let layers = self.pattern.layers(width, height);
-        let band_rows = band_rows.max(1);
-
-        let chunk = (band_rows as usize * width as usize * spp).max(1);
+        let bands = Bands::new(height, band_rows, width as usize * spp);
         let samples = stats.time("draw", || {
             // Sub-samples lie within `reach` of their pixel centre: bin with that margin.
             let reach = self
@@ -465,18 +461,18 @@ impl SupersampleOptions {
                 .all_offsets()
                 .iter()
                 .fold(0.0f64, |r, &(x, y)| r.max(x.abs()).max(y.abs()));
-            let bins = bin_by_band(scene, band_rows, reach + 1.0);
-            colors
-                .par_chunks_mut(chunk)
-                .zip(bins.par_iter())
-                .enumerate()
-                .map_init(Vec::new, |scratch, (band, (colors, polys))| {
-                    let rows = band_range(band, band_rows, height);
-                    let keys = reset_scratch(scratch, colors.len(), DepthKey::BACKGROUND);
+            let bins = bin_by_band(scene, bands.band_rows(), reach + 1.0);
+            bands.draw(
+                colors.par_chunks_mut(bands.chunk()),
+                &bins,
+                Vec::new,
+                |scratch, rows, polygons, colors| {
+                    let mut zbuffer = ZBand::new(&scene.polygons, scratch, colors.len());
                     let first = rows.start as usize * width as usize;
                     let mut samples = 0u64;
-                    for &k in polys {
+                    for &k in polygons {
                         let poly = &scene.polygons[k as usize];
+                        let mut contender = Contender::new(k, poly);
                         for layer in &layers {
                             let shader = ShaderInterpolator::new(poly, &layer.lattice);
                             let f = layer.fine;
@@ -492,9 +488,7 @@ impl SupersampleOptions {
                                     let i = (layer.ti + layer.tile * (m / f)) as usize;
                                     let s = (row_sample + m % f) as usize;
                                     let idx = (row_base + i) * spp + s;
-                                    let key = DepthKey::new(z, poly.id);
-                                    if key < keys[idx] {
-                                        keys[idx] = key;
+                                    if zbuffer.test(idx, z, &mut contender) {
                                         colors[idx] = color;
                                     }
                                 });
@@ -502,8 +496,8 @@ impl SupersampleOptions {
                         }
                     }
                     samples
-                })
-                .sum::<u64>()
+                },
+            )
         });
         stats.samples = samples;
 
@@ -541,7 +535,7 @@ impl SupersampleOptions {
         });
         stats.set_bytes(
             colors.len() * std::mem::size_of::<crate::scene::Rgb>()
-                + band_scratch_bytes::<DepthKey>(sub_count, chunk)
+                + band_scratch_bytes::<DepthKey>(sub_count, bands.chunk())
                 + image.bytes(),
             scene.pixel_count(),
         );

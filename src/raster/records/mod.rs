@@ -47,10 +47,12 @@ use self::fragment::{Fragment, OrderKey};
 use self::geometry::{FragmentGeometry, GeometryScratch, edge_planes};
 use self::resolve::{SampleWeights, Scratch};
 use self::store::{PixelRank, RecordId, RecordStore};
-use super::edges::{SampleLattice, walk};
-use super::point::{
-    BAND_ROWS, Chunked, band_range, band_scratch_bytes, bin_by_band_with, reset_scratch,
+use super::bands::{
+    BAND_ROWS, Chunked, DepthKey, PlaneShader, ZBand, band_range, band_scratch_bytes,
+    bin_by_band_with,
 };
+use super::edges::SampleLattice;
+use super::ties::tie_key;
 use super::{RenderStats, Rendered, Renderer};
 use crate::coverage::tiler::{FilterTiler, RowCache, dilated_pixels};
 use crate::coverage::{Coverage, CoverageMode, MaskCoverage};
@@ -60,7 +62,6 @@ use crate::geometry::clip::HalfPlane;
 use crate::geometry::tagging::{PolygonShapes, TagOptions, Tags};
 use crate::geometry::{Plane, ScreenPolygon, ScreenScene};
 use crate::imaging::LinearImage;
-use crate::ordered::ordered_bits;
 
 /// Which depth a fragment keeps.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -178,25 +179,6 @@ impl Default for RecordsOptions {
     fn default() -> Self {
         Self::DEFAULT
     }
-}
-
-/// A 64-bit order key from a polygon's own data (vertex positions, depths and colours), so
-/// that equal depths resolve the same way under any permutation of the input (DESIGN §1).
-pub fn tie_key(poly: &ScreenPolygon) -> u64 {
-    let mut h = 0x9e37_79b9_7f4a_7c15u64;
-    let mut mix = |v: u64| {
-        h ^= v;
-        h = h.wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        h ^= h >> 31;
-    };
-    for v in &poly.vertices {
-        mix(v.pos.x.to_bits());
-        mix(v.pos.y.to_bits());
-        mix(v.z.to_bits());
-        mix(u64::from(v.color.x.to_bits()) << 32 | u64::from(v.color.y.to_bits()));
-        mix(u64::from(v.color.z.to_bits()));
-    }
-    h
 }
 
 /// What one polygon needs at each of its pixels, computed once per polygon.
@@ -371,6 +353,7 @@ impl RecordsOptions {
                         // The depths are needed only while a band is drawn, so each band is
                         // drawn into scratch rows and keeps only its samples' polygons: a
                         // fresh page costs more than the writes to it.
+                        let lattice = SampleLattice::pixel_centres(w, h);
                         let mut sampled = vec![0u32; pixels];
                         let mut image = LinearImage::filled(w, h, scene.background);
                         image
@@ -383,10 +366,13 @@ impl RecordsOptions {
                                 Vec::new,
                                 |scratch, (b, ((color, sampled), polygons))| {
                                     let rows = band_range(b, band_rows, h);
-                                    let depth = reset_scratch(scratch, color.len(), u64::MAX);
-                                    draw_samples(scene, rows, polygons, color, depth);
-                                    for (id, entry) in sampled.iter_mut().zip(depth.iter()) {
-                                        *id = *entry as u32;
+                                    let mut zbuffer =
+                                        ZBand::new(&scene.polygons, scratch, color.len());
+                                    zbuffer.draw_centres::<PlaneShader>(
+                                        &lattice, rows, polygons, color,
+                                    );
+                                    for (id, key) in sampled.iter_mut().zip(zbuffer.keys()) {
+                                        *id = key.polygon().unwrap_or(NOT_SAMPLED);
                                     }
                                 },
                             );
@@ -476,7 +462,7 @@ impl RecordsOptions {
         stats.record_bytes = bands.iter().map(|b| b.store.bytes() as u64).sum();
         stats.set_bytes(
             std::mem::size_of_val(sampled.as_slice())
-                + band_scratch_bytes::<u64>(pixels, chunk)
+                + band_scratch_bytes::<DepthKey>(pixels, chunk)
                 + image.bytes()
                 + tags.bytes()
                 + rank.bytes()
@@ -490,6 +476,9 @@ impl RecordsOptions {
     }
 }
 
+/// A pixel of the z-buffer's samples that no polygon covers.
+const NOT_SAMPLED: u32 = u32::MAX;
+
 /// `setup_of` of a polygon without a setup (its footprint meets no tagged pixel).
 const NO_SETUP: u32 = u32::MAX;
 
@@ -497,8 +486,8 @@ const NO_SETUP: u32 = u32::MAX;
 /// tagged pixels.
 struct Shared<'a> {
     scene: &'a ScreenScene,
-    /// The z-buffer's samples: per pixel, the index of the polygon sampled there ([`u32::MAX`]:
-    /// none; [`draw_samples`]).
+    /// The z-buffer's samples: per pixel, the index of the polygon sampled there
+    /// ([`NOT_SAMPLED`]: none; [`ZBand::draw_centres`]).
     samples: &'a [u32],
     rank: &'a PixelRank,
     setups: &'a [PolygonSetup],
@@ -962,50 +951,6 @@ impl TaggedBlocks {
     }
 }
 
-/// Crow's conventional tiler into the z-buffer at every pixel centre of the band `rows`, for
-/// the band's `polygons`; `color` and `depth` are the band's rows. Equal depths go to the
-/// smaller polygon-derived key ([`tie_key`], its low 32 bits), so the result does not depend
-/// on the order. A depth entry is the `f32` depth's [`ordered_bits`] above the polygon's
-/// index (all ones: empty); a tie key is computed only when two depths are equal.
-fn draw_samples(
-    scene: &ScreenScene,
-    rows: Range<u32>,
-    polygons: &[u32],
-    color: &mut [crate::scene::Rgb],
-    depth: &mut [u64],
-) {
-    let w = scene.width as usize;
-    let first = rows.start as usize * w;
-    let lattice = SampleLattice::pixel_centres(scene.width, scene.height);
-    let tie_of = |entry: u64| match entry as u32 {
-        u32::MAX => u32::MAX,
-        p => tie_key(&scene.polygons[p as usize]) as u32,
-    };
-    for &p in polygons {
-        let poly = &scene.polygons[p as usize];
-        let mut tie = None;
-        walk(poly, &lattice, |span| {
-            if !rows.contains(&span.row) {
-                return;
-            }
-            let row = span.row as usize * w - first;
-            for i in span.start..span.end {
-                let k = row + i as usize;
-                let x = lattice.x(i);
-                let z = u64::from(ordered_bits(poly.depth.at(x, span.y) as f32));
-                let held = depth[k] >> 32;
-                if z < held
-                    || z == held
-                        && *tie.get_or_insert_with(|| tie_key(poly) as u32) < tie_of(depth[k])
-                {
-                    depth[k] = z << 32 | u64::from(p);
-                    color[k] = poly.color.at(x, span.y);
-                }
-            }
-        });
-    }
-}
-
 #[inline]
 fn pixel_centre(i: u32, j: u32) -> DVec2 {
     DVec2::new(i as f64 + 0.5, j as f64 + 0.5)
@@ -1017,7 +962,7 @@ mod tests {
     use bitvec::vec::BitVec;
 
     #[test]
-    fn equal_depths_go_to_the_smaller_tie_key_in_either_order() {
+    fn equal_depths_go_to_the_first_in_the_tie_order_in_either_order() {
         use glam::Vec3;
         let squares = [
             (
@@ -1037,7 +982,7 @@ mod tests {
             s
         };
         let (a, b) = (scene_in([0, 1]), scene_in([1, 0]));
-        let winner = if tie_key(&a.polygons[0]) as u32 <= tie_key(&a.polygons[1]) as u32 {
+        let winner = if crate::raster::ties::tie_order(&a.polygons[0], &a.polygons[1]).is_lt() {
             squares[0].1
         } else {
             squares[1].1

@@ -138,6 +138,13 @@ static PATTERNS: &[Pattern] = &[
         build: visibility::cyclic_overlap,
     },
     Pattern {
+        name: "coplanar-decals",
+        summary: "40 pairs of overlapping triangles in two colours, each pair at one depth: \
+                  decals (z-fighting) that only the tie policy decides (still)",
+        default_size: (128, 80),
+        build: visibility::coplanar_decals,
+    },
+    Pattern {
         name: "horizontal-edge",
         summary: "a large rectangle whose horizontal top edge rises 1/16 px per unit of t",
         default_size: (64, 64),

@@ -5,13 +5,14 @@
 //! rendered in strictly back-to-front order … an acceptable edge can be obtained", which no
 //! order gives for surfaces that pierce each other or overlap cyclically; and records of all
 //! filtered samples cost memory, so a store of `K` fragments per pixel meets more than `K`
-//! layers (DESIGN §7).
+//! layers (DESIGN §7). And where two surfaces are equally near — coplanar decals — only the
+//! tie policy decides, which every method must apply alike (DESIGN §1).
 
-use std::f64::consts::{FRAC_PI_2, TAU};
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_3, TAU};
 
 use glam::{DVec2, Vec3};
 
-use super::{add_flat_mesh, flat_scene, push_pixel_polygon};
+use super::{add_flat_mesh, flat_scene, push_pixel_polygon, unit_hash};
 use crate::geometry::clip::rect;
 use crate::scene::{Rgb, Scene};
 
@@ -114,6 +115,52 @@ pub fn cyclic_overlap(width: u32, height: u32, _t: f64) -> Scene {
         push_pixel_polygon(&mut scene, mesh, &stick, |p| {
             0.7 - 0.4 * (p - from).dot(dir) / length
         });
+    }
+    scene
+}
+
+/// Pairs of coplanar triangles in `coplanar-decals`, as [`DECAL_COLUMNS`] × rows.
+pub const DECAL_PAIRS: usize = 40;
+/// Columns of the grid of pairs in `coplanar-decals`.
+pub const DECAL_COLUMNS: usize = 8;
+
+/// `coplanar-decals`: [`DECAL_PAIRS`] pairs of triangles in a grid of [`DECAL_COLUMNS`] × 5
+/// cells, the two triangles of a pair in different colours, overlapping over most of their
+/// area (a six-pointed star turned by a hashed angle, the second triangle a little smaller
+/// and off centre) at one depth: decals, or z-fighting, where the tie policy alone decides
+/// which one shows. Pair `p` lies at depth `(8 + 7p mod 48)/64`, a dyadic value that the
+/// projection and the depth-plane fit carry exactly, so the two depths are equal at every
+/// sample, not merely close (still).
+pub fn coplanar_decals(width: u32, height: u32, _t: f64) -> Scene {
+    let mut scene = flat_scene(width, height, Vec3::ZERO);
+    let rows = DECAL_PAIRS / DECAL_COLUMNS;
+    let cell = DVec2::new(
+        f64::from(width) / DECAL_COLUMNS as f64,
+        f64::from(height) / rows as f64,
+    );
+    let rho = 0.45 * cell.x.min(cell.y);
+    let triangle = |centre: DVec2, radius: f64, angle: f64| -> [DVec2; 3] {
+        std::array::from_fn(|k| centre + DVec2::from_angle(angle + TAU * k as f64 / 3.0) * radius)
+    };
+    for p in 0..DECAL_PAIRS {
+        let h = |n: u64| unit_hash(0xDEC0_0000 + 4 * p as u64 + n);
+        let centre = DVec2::new(
+            (p % DECAL_COLUMNS) as f64 + 0.5,
+            (p / DECAL_COLUMNS) as f64 + 0.5,
+        ) * cell;
+        let angle = TAU * h(0);
+        let offset = DVec2::new(h(1) - 0.5, h(2) - 0.5) * 0.3 * rho;
+        let z = (8 + (7 * p) % 48) as f64 / 64.0;
+        let first = add_flat_mesh(&mut scene, hue(p as f64 / DECAL_PAIRS as f64));
+        push_pixel_polygon(&mut scene, first, &triangle(centre, rho, angle), |_| z);
+        let second = add_flat_mesh(&mut scene, hue(p as f64 / DECAL_PAIRS as f64 + 0.5));
+        let turned = angle + FRAC_PI_3 + 0.2 * (h(3) - 0.5);
+        push_pixel_polygon(
+            &mut scene,
+            second,
+            &triangle(centre + offset, 0.8 * rho, turned),
+            |_| z,
+        );
     }
     scene
 }
