@@ -16,6 +16,7 @@ pub mod imaging;
 pub mod lab;
 pub mod metrics;
 pub mod ordered;
+pub mod output;
 pub mod raster;
 pub mod rng;
 pub mod scene;

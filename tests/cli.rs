@@ -379,3 +379,230 @@ fn records_knob_flags_equal_the_spec_options() {
     );
     fails_with(&["render", "behind-edge", "--mask-bits", "7x"], &["mask"]);
 }
+
+#[test]
+fn bad_outputs_are_refused_before_the_render_naming_what_is_wrong() {
+    let dir = TempDir::new("cli", "outputs");
+    let d = |name: &str| dir.join(name).to_string_lossy().into_owned();
+    let render = |out: &str, extra: &[&str]| {
+        let mut args = vec!["render", "behind-edge", "--size", "16x16", "-o", out];
+        args.extend_from_slice(extra);
+        args.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    let run = |args: &[String], needles: &[&str]| {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        fails_with(&args, needles)
+    };
+    run(
+        &render(&d("x.jpg"), &[]),
+        &["x.jpg", "unknown extension (expected png or exr)"],
+    );
+    run(
+        &render(&d("nodir/x.png"), &[]),
+        &["folder", "nodir does not exist"],
+    );
+    run(&render(&d(""), &[]), &["is a folder, not a file"]);
+    if Path::new("/sys/kernel").is_dir() {
+        run(&render("/sys/x.png", &[]), &["folder /sys is not writable"]);
+    }
+    // The --stats file too, and before the image is written: nothing is left behind.
+    let image = d("image.png");
+    run(
+        &render(&image, &["--stats", &d("nodir/stats.json")]),
+        &["stats.json", "nodir does not exist"],
+    );
+    assert!(
+        !Path::new(&image).exists(),
+        "the image was written before the check"
+    );
+    let out = prefilter(&[
+        "render",
+        "behind-edge",
+        "--size",
+        "8x8",
+        "-o",
+        &d("good.png"),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    for args in [
+        vec!["compare", "behind-edge", "-o"],
+        vec!["animate", "slender-triangle", "-o"],
+        vec!["sweep", "-o"],
+        vec!["gallery", "-o"],
+        vec!["scaling", "-o"],
+    ] {
+        let mut args = args;
+        let below_a_file = d("good.png/sub");
+        args.push(&below_a_file);
+        fails_with(&args, &["good.png", "is not a folder"]);
+    }
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_full_disk_fails_the_command_and_leaves_the_earlier_files() {
+    let dir = TempDir::new("cli", "full");
+    let image = dir.join("image.png");
+    let first = prefilter(&[
+        "render",
+        "behind-edge",
+        "--size",
+        "8x8",
+        "-o",
+        path_str(&image),
+    ]);
+    assert!(first.status.success(), "{}", stderr(&first));
+    let good = std::fs::read(&image).unwrap();
+    // --stats /dev/full: the command fails, and the image it rendered does not replace the
+    // earlier one (both files are written before either is committed).
+    fails_with(
+        &[
+            "render",
+            "behind-edge",
+            "--size",
+            "16x16",
+            "-o",
+            path_str(&image),
+            "--stats",
+            "/dev/full",
+        ],
+        &["/dev/full", "No space left on device"],
+    );
+    assert_eq!(std::fs::read(&image).unwrap(), good);
+    // An image on a full disk: the message is the disk's, not an encoder's "decoding".
+    for ext in ["exr", "png"] {
+        let full = dir.join(format!("full.{ext}"));
+        std::os::unix::fs::symlink("/dev/full", &full).unwrap();
+        let err = fails_with(
+            &[
+                "render",
+                "behind-edge",
+                "--size",
+                "64x64",
+                "-o",
+                path_str(&full),
+            ],
+            &[&format!("full.{ext}"), "No space left on device"],
+        );
+        assert!(!err.contains("decoding"), "{err}");
+    }
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| !n.ends_with(".tmp")), "{names:?}");
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_process_killed_while_writing_leaves_the_earlier_image() {
+    let dir = TempDir::new("cli", "killed");
+    let image = dir.join("image.exr");
+    let first = prefilter(&[
+        "render",
+        "behind-edge",
+        "--size",
+        "8x8",
+        "-o",
+        path_str(&image),
+    ]);
+    assert!(first.status.success(), "{}", stderr(&first));
+    let good = std::fs::read(&image).unwrap();
+    // A file-size limit of 64 blocks: the kernel kills the writer (SIGXFSZ) in the middle of
+    // a 256×256 EXR (768 KiB of pixels).
+    let out = Command::new("sh")
+        .args([
+            "-c",
+            "ulimit -f 64 && exec \"$0\" render behind-edge --size 256x256 -o \"$1\"",
+            env!("CARGO_BIN_EXE_prefilter"),
+            path_str(&image),
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success(), "the write was not cut off");
+    assert_eq!(
+        std::fs::read(&image).unwrap(),
+        good,
+        "the earlier image was damaged"
+    );
+}
+
+#[test]
+fn nonsense_times_threads_and_knobs_are_refused() {
+    for t in ["nan", "inf", "-inf", "1e300", "1e30"] {
+        let out = prefilter(&["render", "mesh-field", &format!("--time={t}")]);
+        assert_eq!(out.status.code(), Some(2), "-t {t}: {}", stderr(&out));
+        assert!(
+            stderr(&out).contains("the time must be finite"),
+            "{}",
+            stderr(&out)
+        );
+    }
+    fails_with(
+        &["--threads", "100000", "render", "behind-edge"],
+        &["--threads 100000", "per core"],
+    );
+    fails_with(
+        &["render", "behind-edge", "--scene", "1"],
+        &["--scene and --camera", "behind-edge is a built-in scene"],
+    );
+    fails_with(
+        &["compare", "behind-edge", "--camera", "0"],
+        &["behind-edge is a built-in scene"],
+    );
+    for (spec, words) in [
+        ("records/k=8/k=9", "`k` is given twice"),
+        ("records/small=NaN", "small = NaN is out of range"),
+        ("records/mask=3", "power of two"),
+        ("records/budget=0", "budget = 0"),
+        ("reference/samples=0", "samples = 0"),
+        ("reference/replicas=1", "replicas = 1"),
+        (
+            "scanline/4294967295",
+            "n = 4294967295 is out of range (allowed: 1 to 1024)",
+        ),
+    ] {
+        fails_with(&["render", "behind-edge", "--method", spec], &[spec, words]);
+    }
+    fails_with(
+        &[
+            "render",
+            "behind-edge",
+            "--method",
+            "records/k=8",
+            "--k",
+            "9",
+        ],
+        &["`k` is given twice"],
+    );
+    fails_with(
+        &["animate", "slender-triangle", "--step", "1e300"],
+        &["--step", "finite"],
+    );
+}
+
+#[test]
+fn counts_in_messages_are_singular_for_one() {
+    let dir = TempDir::new("cli", "plural");
+    let out = prefilter(&[
+        "sweep",
+        "--scenes",
+        "behind-edge",
+        "--methods",
+        "point",
+        "--filters",
+        "box",
+        "--size",
+        "16x16",
+        "--repeats",
+        "1",
+        "--reference-samples",
+        "16",
+        "--quiet",
+        "-o",
+        path_str(dir.path()),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("(1 scene × 1 method × 1 filter)"), "{text}");
+}

@@ -9,7 +9,9 @@ use prefilter::lab::animate::{AnimateOptions, animate};
 use prefilter::raster::reference::ReferenceOptions;
 use prefilter::scene::source::SceneSource;
 
-use super::args::Size;
+use prefilter::output::check_output_folder;
+
+use super::args::{MAX_TIME, Size};
 use super::compare::methods_or_default;
 
 #[derive(clap::Args, Debug)]
@@ -45,9 +47,19 @@ pub fn run(args: AnimateArgs) -> Result<(), Box<dyn std::error::Error>> {
     if args.frames < 2 {
         return Err("--frames must be at least 2".into());
     }
-    if !args.step.is_finite() {
-        return Err("--step must be a finite number".into());
+    let last = args.step * (args.frames - 1) as f64;
+    if !(args.step.is_finite() && last.abs() <= MAX_TIME) {
+        return Err(format!(
+            "--step {} over {} frames: the times must be finite and at most {MAX_TIME:e} in magnitude",
+            args.step, args.frames
+        )
+        .into());
     }
+    let dir = args
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("animate-{}", source.name())));
+    check_output_folder(&dir)?;
     let options = AnimateOptions {
         methods: methods_or_default(&args.methods)?,
         filter: args.filter,
@@ -70,9 +82,6 @@ pub fn run(args: AnimateArgs) -> Result<(), Box<dyn std::error::Error>> {
                 .map_or(String::new(), |c| format!("  crawl max {c:.3} px"))
         );
     }
-    let dir = args
-        .output
-        .unwrap_or_else(|| PathBuf::from(format!("animate-{}", source.name())));
     let written = anim.write(&dir)?;
     println!("wrote {} files to {}", written.len(), dir.display());
     Ok(())

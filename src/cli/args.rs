@@ -2,6 +2,8 @@
 
 use std::str::FromStr;
 
+use prefilter::scene::source::SceneSource;
+
 /// An image size `WxH`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Size(pub u32, pub u32);
@@ -35,14 +37,33 @@ pub struct SceneArgs {
     /// Image size WxH (default: the scene's own).
     #[arg(long)]
     pub size: Option<Size>,
-    /// Animation time of a built-in scene.
+    /// Animation time of a built-in scene (finite, at most 1e6 in magnitude).
     #[arg(
         short = 't',
         long = "time",
         default_value_t = 0.0,
-        allow_negative_numbers = true
+        allow_negative_numbers = true,
+        value_parser = parse_time
     )]
     pub time: f64,
+}
+
+/// Largest animation time accepted, in magnitude: far beyond any motion the built-in scenes
+/// show (they move by pixels per unit time), small enough that phases keep their precision.
+pub const MAX_TIME: f64 = 1e6;
+
+/// An animation time: a finite number of magnitude at most [`MAX_TIME`].
+pub fn parse_time(s: &str) -> Result<f64, String> {
+    let t: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number"))?;
+    if !t.is_finite() || t.abs() > MAX_TIME {
+        return Err(format!(
+            "`{s}` is out of range: the time must be finite and at most {MAX_TIME:e} in magnitude"
+        ));
+    }
+    Ok(t)
 }
 
 impl SceneArgs {
@@ -67,6 +88,19 @@ pub struct GltfArgs {
 }
 
 impl GltfArgs {
+    /// Refuses `--scene` and `--camera` for a built-in scene, which has one of each.
+    pub fn check_applies_to(&self, source: &SceneSource) -> Result<(), String> {
+        match (source, self.scene, self.camera) {
+            (SceneSource::Builtin(p), Some(_), _) | (SceneSource::Builtin(p), _, Some(_)) => {
+                Err(format!(
+                    "--scene and --camera choose within a glTF file; {} is a built-in scene",
+                    p.name
+                ))
+            }
+            _ => Ok(()),
+        }
+    }
+
     /// The loader options.
     pub fn options(&self) -> prefilter::scene::gltf::LoadOptions {
         let mut o = prefilter::scene::gltf::LoadOptions::DEFAULT;
@@ -86,5 +120,14 @@ mod tests {
         assert!("640".parse::<Size>().is_err());
         assert!("0x10".parse::<Size>().is_err());
         assert!("ax10".parse::<Size>().is_err());
+    }
+
+    #[test]
+    fn times_are_finite_and_bounded() {
+        assert_eq!(parse_time("-2.5"), Ok(-2.5));
+        assert_eq!(parse_time("1e6"), Ok(1e6));
+        for bad in ["nan", "inf", "-inf", "1e300", "1e30", "1000001", "x"] {
+            assert!(parse_time(bad).is_err(), "{bad}");
+        }
     }
 }

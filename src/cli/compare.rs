@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use prefilter::geometry::project;
 use prefilter::lab::{self, DEFAULT_METHODS, compare::CompareOptions};
+use prefilter::output::check_output_folder;
 use prefilter::raster::Method;
 use prefilter::raster::reference::ReferenceOptions;
 use prefilter::scene::source::SceneSource;
@@ -55,10 +56,16 @@ pub fn methods_or_default(
 
 pub fn run(args: CompareArgs) -> Result<(), Box<dyn std::error::Error>> {
     let source = SceneSource::parse(&args.view.scene)?;
+    args.gltf.check_applies_to(&source)?;
     let methods = methods_or_default(&args.methods)?;
     if methods.is_empty() {
         return Err("no methods to compare".into());
     }
+    let dir = args
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("compare-{}", source.name())));
+    check_output_folder(&dir)?;
     let scene = source.load(args.view.size(), args.view.time, &args.gltf.options())?;
     prefilter::raster::check_image_size(scene.width, scene.height)?;
     let screen = project(&scene, scene.width, scene.height);
@@ -70,9 +77,6 @@ pub fn run(args: CompareArgs) -> Result<(), Box<dyn std::error::Error>> {
     };
     let result = lab::compare::compare(&source.name(), &screen, &options)?;
     print!("{}", result.table());
-    let dir = args
-        .output
-        .unwrap_or_else(|| PathBuf::from(format!("compare-{}", source.name())));
     let written = result.write(&dir)?;
     println!("wrote {} files to {}", written.len(), dir.display());
     Ok(())

@@ -16,8 +16,8 @@ use clap::{Parser, Subcommand};
 #[derive(Parser, Debug)]
 #[command(name = "prefilter", version, about, long_about = None)]
 struct Cli {
-    /// Worker threads for the parallel methods (default: all cores). Images do not depend
-    /// on it.
+    /// Worker threads for the parallel methods (default: all cores; at most 8 per core).
+    /// Images do not depend on it.
     #[arg(long, global = true, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     threads: Option<u32>,
     #[command(subcommand)]
@@ -42,16 +42,42 @@ enum Command {
     Scaling(scaling::ScalingArgs),
 }
 
+/// `n` and the noun, plural unless `n` is 1: "1 scene", "3 scenes".
+fn count(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
+}
+
+/// `--threads` may ask for up to this many threads per core (more only wait for each other).
+const THREADS_PER_CORE: usize = 8;
+
+/// The most threads `--threads` accepts on `cores` cores (at least [`THREADS_PER_CORE`]).
+fn max_threads(cores: usize) -> usize {
+    THREADS_PER_CORE * cores.max(1)
+}
+
 /// Parses the command line and runs the subcommand; errors are printed and exit non-zero.
 pub fn run() -> ExitCode {
     let cli = Cli::parse();
-    if let Some(n) = cli.threads
-        && let Err(e) = rayon::ThreadPoolBuilder::new()
+    if let Some(n) = cli.threads {
+        let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+        let most = max_threads(cores);
+        if n as usize > most {
+            eprintln!(
+                "error: --threads {n}: more than {most} ({THREADS_PER_CORE} per core on {cores} cores)"
+            );
+            return ExitCode::FAILURE;
+        }
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
             .num_threads(n as usize)
             .build_global()
-    {
-        eprintln!("error: --threads {n}: {e}");
-        return ExitCode::FAILURE;
+        {
+            eprintln!("error: --threads {n}: {e}");
+            return ExitCode::FAILURE;
+        }
     }
     let result = match cli.command {
         Command::Render(args) => render::run(args),

@@ -1,10 +1,12 @@
 //! `prefilter render SCENE`: one image with one method.
 
+use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
 use prefilter::geometry::project;
-use prefilter::imaging::encode::{TransferCurve, write_image_with};
+use prefilter::imaging::encode::{IMAGE_EXTENSIONS, TransferCurve, stage_image};
+use prefilter::output::{AtomicFile, check_output};
 use prefilter::raster::Method;
 use prefilter::scene::source::SceneSource;
 
@@ -83,6 +85,7 @@ impl RecordsKnobs {
 
 pub fn run(args: RenderArgs) -> Result<(), Box<dyn std::error::Error>> {
     let source = SceneSource::parse(&args.view.scene)?;
+    args.gltf.check_applies_to(&source)?;
     let knobs = args.records.options();
     let method: Method = match args.samples {
         Some(n) if args.method == "supersample" => format!("supersample/grid:{n}").parse()?,
@@ -93,6 +96,14 @@ pub fn run(args: RenderArgs) -> Result<(), Box<dyn std::error::Error>> {
         }
         None => return Err("--k, --mask-bits, --depth, --coverage, --tagging, --small and --resolve go with --method records".into()),
     };
+    // Every output is checked before the work, so a wrong path fails at once.
+    let output = args
+        .output
+        .unwrap_or_else(|| PathBuf::from(format!("{}.png", source.name())));
+    check_output(&output, IMAGE_EXTENSIONS)?;
+    if let Some(path) = &args.stats {
+        check_output(path, &[])?;
+    }
     let size = args.view.size();
     // Refuse a requested size before the scene is built at it; a file's own size is checked
     // once it is known.
@@ -102,16 +113,30 @@ pub fn run(args: RenderArgs) -> Result<(), Box<dyn std::error::Error>> {
     let scene = source.load(size, args.view.time, &args.gltf.options())?;
     prefilter::raster::check_image_size(scene.width, scene.height)?;
     let screen = project(&scene, scene.width, scene.height);
+    method.validate(&screen)?;
     let start = Instant::now();
     let rendered = method.render(&screen, args.view.filter)?;
     let elapsed = start.elapsed();
-    let output = args
-        .output
-        .unwrap_or_else(|| PathBuf::from(format!("{}.png", source.name())));
-    write_image_with(&rendered.image, &output, args.transfer)?;
-    if let Some(path) = &args.stats {
-        let json = serde_json::to_string_pretty(&rendered.stats)?;
-        std::fs::write(path, json).map_err(|e| format!("{}: {e}", path.display()))?;
+    // Both files are written in full before either replaces an earlier one: a failure of
+    // either (a full disk) leaves both as they were.
+    let image = stage_image(&rendered.image, &output, args.transfer)?;
+    let stats = match &args.stats {
+        Some(path) => {
+            let json = serde_json::to_string_pretty(&rendered.stats)?;
+            let io = |e: std::io::Error| format!("{}: {e}", path.display());
+            let mut file = AtomicFile::create(path).map_err(io)?;
+            file.write_all(json.as_bytes()).map_err(io)?;
+            file.finish().map_err(io)?;
+            Some(file)
+        }
+        None => None,
+    };
+    image
+        .commit()
+        .map_err(|e| format!("{}: {e}", output.display()))?;
+    if let Some(file) = stats {
+        let path = file.path().display().to_string();
+        file.commit().map_err(|e| format!("{path}: {e}"))?;
     }
     println!(
         "{}: {}x{} with {} ({}) in {:.1} ms, {} polygons, {:.1} bytes/pixel -> {}",

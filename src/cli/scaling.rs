@@ -9,6 +9,7 @@ use std::str::FromStr;
 use indicatif::{ProgressBar, ProgressStyle};
 use prefilter::filter::Filter;
 use prefilter::lab::scaling::{self, DEFAULT_SCALING_METHODS, ScalingOptions};
+use prefilter::output::check_output_folder;
 use prefilter::raster::Method;
 
 use super::args::Size;
@@ -141,6 +142,7 @@ fn options(args: &ScalingArgs) -> Result<ScalingOptions, Box<dyn std::error::Err
 
 pub fn run(args: ScalingArgs) -> Result<(), Box<dyn std::error::Error>> {
     let options = options(&args)?;
+    check_output_folder(&args.out)?;
     let progress = if args.quiet || !std::io::stderr().is_terminal() {
         ProgressBar::hidden()
     } else {

@@ -13,11 +13,13 @@ use prefilter::lab::sweep::{
     parse_grid, render_count,
 };
 use prefilter::lab::{self, LabError};
+use prefilter::output::check_output_folder;
 use prefilter::raster::Method;
 use prefilter::raster::reference::ReferenceOptions;
 
 use super::args::Size;
 use super::compare::methods_or_default;
+use super::count;
 
 #[derive(clap::Args, Debug)]
 pub struct SweepArgs {
@@ -101,6 +103,7 @@ pub fn run(args: SweepArgs) -> Result<(), Box<dyn std::error::Error>> {
     if methods.is_empty() {
         return Err("no methods to sweep".into());
     }
+    check_output_folder(&args.output)?;
     let Size(w, h) = args.size.unwrap_or(Size(DEFAULT_SIZE.0, DEFAULT_SIZE.1));
     let options = SweepOptions {
         scenes: args.scenes.clone().unwrap_or_else(default_scenes),
@@ -128,18 +131,19 @@ pub fn run(args: SweepArgs) -> Result<(), Box<dyn std::error::Error>> {
     progress.finish_and_clear();
     let written = result.write(&args.output)?;
     println!(
-        "{} measurements ({} scenes × {} methods × {} filters) -> {} files in {} (see README.md there)",
-        result.rows.len(),
-        result.scenes.len(),
-        result.methods.len(),
-        result.filters.len(),
-        written.len(),
+        "{} ({} × {} × {}) -> {} in {} (see README.md there)",
+        count(result.rows.len(), "measurement"),
+        count(result.scenes.len(), "scene"),
+        count(result.methods.len(), "method"),
+        count(result.filters.len(), "filter"),
+        count(written.len(), "file"),
         args.output.display()
     );
     Ok(())
 }
 
 pub fn run_gallery(args: GalleryArgs) -> Result<(), Box<dyn std::error::Error>> {
+    check_output_folder(&args.output)?;
     let Size(w, h) = args
         .size
         .unwrap_or(Size(DEFAULT_GALLERY_SIZE.0, DEFAULT_GALLERY_SIZE.1));

@@ -9,12 +9,14 @@
 //! and rounds to the nearest 8-bit step; NaN encodes as 0. EXR keeps every `f32` exactly,
 //! negative and above-one values included.
 
+use std::io::{Seek, Write};
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 use image::{DynamicImage, ImageBuffer, Rgb32FImage, RgbImage};
 
 use super::LinearImage;
+use crate::output::AtomicFile;
 
 /// A display transfer curve: linear intensity in `[0, 1]` to encoded value in `[0, 1]`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -163,6 +165,9 @@ pub enum ImageError {
     },
 }
 
+/// The extensions [`write_image`] knows, lower case: `.png` and `.exr`.
+pub const IMAGE_EXTENSIONS: &[&str] = &["png", "exr"];
+
 /// File formats, by extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Format {
@@ -216,17 +221,34 @@ pub fn to_rgb32f(image: &LinearImage) -> Option<Rgb32FImage> {
 }
 
 /// Writes `image` to `path`, the format chosen by the extension: `.png` through the sRGB
-/// curve, `.exr` linear.
+/// curve, `.exr` linear. The file is written whole or not at all ([`AtomicFile`]).
 pub fn write_image(image: &LinearImage, path: impl AsRef<Path>) -> Result<(), ImageError> {
     write_image_with(image, path, TransferCurve::Srgb)
 }
 
-/// Writes `image` to `path`; `curve` applies to `.png` only (EXR is always linear).
+/// Writes `image` to `path`; `curve` applies to `.png` only (EXR is always linear). The file
+/// is written whole or not at all ([`AtomicFile`]).
 pub fn write_image_with(
     image: &LinearImage,
     path: impl AsRef<Path>,
     curve: TransferCurve,
 ) -> Result<(), ImageError> {
+    let path = path.as_ref();
+    stage_image(image, path, curve)?
+        .commit()
+        .map_err(|source| ImageError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+}
+
+/// Encodes `image` into an uncommitted [`AtomicFile`] for `path`: the caller commits it, with
+/// other outputs of the same command, once every one of them is written.
+pub fn stage_image(
+    image: &LinearImage,
+    path: impl AsRef<Path>,
+    curve: TransferCurve,
+) -> Result<AtomicFile, ImageError> {
     let path = path.as_ref();
     let format = format_of(path)?;
     let bad_buffer = || ImageError::BadBuffer {
@@ -250,22 +272,63 @@ pub fn write_image_with(
         }
         Format::Exr => DynamicImage::ImageRgb32F(to_rgb32f(image).ok_or_else(bad_buffer)?),
     };
-    let file = std::fs::File::create(path).map_err(|source| ImageError::Io {
+    let io_error = |source| ImageError::Io {
         path: path.to_path_buf(),
         source,
-    })?;
-    let mut out = std::io::BufWriter::new(file);
+    };
+    let mut file = AtomicFile::create(path).map_err(io_error)?;
     let image_format = match format {
         Format::Png => image::ImageFormat::Png,
         Format::Exr => image::ImageFormat::OpenExr,
     };
-    dynamic
-        .write_to(&mut out, image_format)
-        .map_err(|source| encode_error(path, source))?;
-    std::io::Write::flush(&mut out).map_err(|source| ImageError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
+    let mut out = Recorded {
+        inner: &mut file,
+        error: None,
+    };
+    let encoded = dynamic.write_to(&mut out, image_format);
+    // The encoders wrap the writer's I/O errors in their own (the EXR encoder even calls a
+    // full disk a "decoding" error); the writer's own error says what happened.
+    if let Some(source) = out.error {
+        return Err(io_error(source));
+    }
+    encoded.map_err(|source| encode_error(path, source))?;
+    file.finish().map_err(io_error)?;
+    Ok(file)
+}
+
+/// A writer that keeps the first I/O error of the writer it wraps.
+struct Recorded<'a, W> {
+    inner: &'a mut W,
+    error: Option<std::io::Error>,
+}
+
+impl<W> Recorded<'_, W> {
+    fn keep<T>(&mut self, result: std::io::Result<T>) -> std::io::Result<T> {
+        result.map_err(|e| {
+            let kind = e.kind();
+            self.error.get_or_insert(e);
+            std::io::Error::from(kind)
+        })
+    }
+}
+
+impl<W: Write> Write for Recorded<'_, W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let r = self.inner.write(buf);
+        self.keep(r)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        let r = self.inner.flush();
+        self.keep(r)
+    }
+}
+
+impl<W: Seek> Seek for Recorded<'_, W> {
+    fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+        let r = self.inner.seek(pos);
+        self.keep(r)
+    }
 }
 
 fn encode_error(path: &Path, source: image::ImageError) -> ImageError {

@@ -37,6 +37,7 @@ use crate::scene::source::SceneSource;
 use super::chart::{Chart, Series};
 use super::table::csv;
 use super::{LabError, create_dir, file_stem, reference_method, write_text};
+use crate::output::AtomicFile;
 
 /// What `animate` runs.
 #[derive(Clone, Debug)]
@@ -314,8 +315,8 @@ pub fn write_gif(frames: &[LinearImage], path: &Path) -> Result<(), LabError> {
         path: path.to_path_buf(),
         reason,
     };
-    let file = std::fs::File::create(path).map_err(LabError::io(path))?;
-    let mut encoder = GifEncoder::new_with_speed(std::io::BufWriter::new(file), 10);
+    let mut file = AtomicFile::create(path).map_err(LabError::io(path))?;
+    let mut encoder = GifEncoder::new_with_speed(&mut file, 10);
     encoder
         .set_repeat(Repeat::Infinite)
         .map_err(|e| gif_err(e.to_string()))?;
@@ -332,7 +333,9 @@ pub fn write_gif(frames: &[LinearImage], path: &Path) -> Result<(), LabError> {
             ))
             .map_err(|e| gif_err(e.to_string()))?;
     }
-    Ok(())
+    // The encoder writes the GIF trailer when dropped.
+    drop(encoder);
+    file.commit().map_err(LabError::io(path))
 }
 
 impl Animation {

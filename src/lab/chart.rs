@@ -18,6 +18,7 @@ use plotters::prelude::*;
 use plotters::style::FontStyle;
 
 use super::LabError;
+use crate::output::write_file;
 
 /// The bundled font (DejaVu Sans).
 static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
@@ -135,13 +136,16 @@ impl Axis {
 }
 
 impl Chart {
-    /// Writes `stem.png` and `stem.svg`, returning both paths.
+    /// Writes `stem.png` and `stem.svg`, returning both paths. Each is drawn in memory and
+    /// written whole or not at all ([`crate::output`]).
     pub fn write(&self, stem: &Path) -> Result<Vec<PathBuf>, LabError> {
         ensure_font();
         let png = stem.with_extension("png");
         let svg = stem.with_extension("svg");
+        let (w, h) = CHART_SIZE;
+        let mut rgb = vec![0u8; 3 * w as usize * h as usize];
         {
-            let root = BitMapBackend::new(&png, CHART_SIZE).into_drawing_area();
+            let root = BitMapBackend::with_buffer(&mut rgb, CHART_SIZE).into_drawing_area();
             self.draw(&root).map_err(|reason| LabError::Chart {
                 path: png.clone(),
                 reason,
@@ -151,8 +155,21 @@ impl Chart {
                 reason: e.to_string(),
             })?;
         }
+        let bitmap = image::RgbImage::from_raw(w, h, rgb).ok_or_else(|| LabError::Chart {
+            path: png.clone(),
+            reason: "the bitmap has the wrong size".into(),
+        })?;
+        let mut encoded = std::io::Cursor::new(Vec::new());
+        bitmap
+            .write_to(&mut encoded, image::ImageFormat::Png)
+            .map_err(|e| LabError::Chart {
+                path: png.clone(),
+                reason: e.to_string(),
+            })?;
+        write_file(&png, encoded.get_ref()).map_err(LabError::io(&png))?;
+        let mut text = String::new();
         {
-            let root = SVGBackend::new(&svg, CHART_SIZE).into_drawing_area();
+            let root = SVGBackend::with_string(&mut text, CHART_SIZE).into_drawing_area();
             self.draw(&root).map_err(|reason| LabError::Chart {
                 path: svg.clone(),
                 reason,
@@ -162,6 +179,7 @@ impl Chart {
                 reason: e.to_string(),
             })?;
         }
+        write_file(&svg, text.as_bytes()).map_err(LabError::io(&svg))?;
         Ok(vec![png, svg])
     }
 

@@ -241,9 +241,9 @@ pub fn create_dir(dir: &std::path::Path) -> Result<(), LabError> {
     std::fs::create_dir_all(dir).map_err(LabError::io(dir))
 }
 
-/// Writes `text` to `path`.
+/// Writes `text` to `path`, whole or not at all ([`crate::output`]).
 pub fn write_text(path: &std::path::Path, text: &str) -> Result<(), LabError> {
-    std::fs::write(path, text).map_err(LabError::io(path))
+    crate::output::write_file(path, text.as_bytes()).map_err(LabError::io(path))
 }
 
 #[cfg(test)]
