@@ -316,7 +316,11 @@ fn huge_image_is_refused_up_front() {
     // The loader's memory bound counts the image's pixels, so it refuses the file first.
     fails_with(
         &["render", path_str(&glb), "-o", path_str(&png)],
-        &["huge.glb", "more than the limit of 2147483648"],
+        &[
+            "huge.glb: the 100000x100000 image its camera asks for (12 bytes per pixel) needs \
+             about 120000000000 bytes",
+            "more than the limit of 2147483648",
+        ],
     );
 }
 

@@ -813,7 +813,7 @@ fn points_and_lines_are_skipped_and_counted() {
         [0.0, 1.0, 0.0],
         [1.0, 1.0, 0.0],
     ]);
-    let i = d.indices(&[0, 1, 2, 3], UNSIGNED_BYTE);
+    let i = d.indices(&[0, 1, 2], UNSIGNED_BYTE);
     d.mesh_node(
         json!([
             {"attributes": {"POSITION": p}, "mode": 1},
@@ -824,7 +824,6 @@ fn points_and_lines_are_skipped_and_counted() {
     );
     let loaded = load_doc(&d);
     assert_eq!(loaded.stats.primitives_skipped, 2);
-    assert_eq!(loaded.stats.leftover_indices, 1);
     assert_eq!(loaded.scene.meshes.len(), 1);
     assert_eq!(loaded.scene.meshes[0].indices, vec![0, 1, 2]);
 }
@@ -1373,6 +1372,100 @@ fn broken_files_give_specific_errors_naming_the_file() {
             "background",
         ),
         (
+            "asset_version_3",
+            Broken::External(with(&|d| d.json["asset"]["version"] = json!("3.0"))),
+            |e| matches!(e, GltfError::Invalid { .. }),
+            "asset.version is \"3.0\"; only glTF 2.x",
+        ),
+        (
+            "asset_version_garbled",
+            Broken::External(with(&|d| d.json["asset"]["version"] = json!("two"))),
+            |e| matches!(e, GltfError::Invalid { .. }),
+            "asset.version is \"two\"",
+        ),
+        (
+            "min_version_2_1",
+            Broken::External(with(&|d| d.json["asset"]["minVersion"] = json!("2.1"))),
+            |e| matches!(e, GltfError::Invalid { .. }),
+            "asset.minVersion is \"2.1\"",
+        ),
+        (
+            "base_color_above_one",
+            Broken::External(with(&|d| {
+                let m = d.push(
+                    "materials",
+                    json!({"pbrMetallicRoughness": {"baseColorFactor": [1.5, 0.5, 0.5, 1.0]}}),
+                );
+                d.json["meshes"][0]["primitives"][0]["material"] = json!(m);
+            })),
+            |e| matches!(e, GltfError::Invalid { .. }),
+            "material 0: baseColorFactor[0] is 1.5, outside [0, 1]",
+        ),
+        (
+            "base_color_negative",
+            Broken::External(with(&|d| {
+                d.push(
+                    "materials",
+                    json!({"pbrMetallicRoughness": {"baseColorFactor": [0.5, -0.25, 0.5, 1.0]}}),
+                );
+            })),
+            |e| matches!(e, GltfError::Invalid { .. }),
+            "baseColorFactor[1] is -0.25",
+        ),
+        (
+            "base_color_3e38",
+            Broken::External(with(&|d| {
+                d.push(
+                    "materials",
+                    json!({"pbrMetallicRoughness": {"baseColorFactor": [3e38, 3e38, 3e38, 1.0]}}),
+                );
+            })),
+            |e| matches!(e, GltfError::Invalid { .. }),
+            "baseColorFactor[0] is 3e38",
+        ),
+        (
+            "index_count_not_a_multiple_of_3",
+            Broken::External(with(&|d| {
+                let i = d.indices(&[0, 1, 2, 0], UNSIGNED_BYTE);
+                d.json["meshes"][0]["primitives"][0]["indices"] = json!(i);
+            })),
+            |e| matches!(e, GltfError::Invalid { .. }),
+            "mesh 0 primitive 0: 4 indices in triangle mode, not a multiple of 3",
+        ),
+        (
+            "vertex_count_not_a_multiple_of_3",
+            Broken::External(with(&|d| {
+                let p = d.vec3(&[
+                    [0.0, 0.0, 0.0],
+                    [1.0, 0.0, 0.0],
+                    [0.0, 1.0, 0.0],
+                    [1.0, 1.0, 0.0],
+                ]);
+                d.json["meshes"][0]["primitives"][0] = json!({"attributes": {"POSITION": p}});
+                d.json["accessors"][p]["min"] = json!([0.0, 0.0, 0.0]);
+                d.json["accessors"][p]["max"] = json!([1.0, 1.0, 0.0]);
+            })),
+            |e| matches!(e, GltfError::Invalid { .. }),
+            "4 vertices in triangle mode",
+        ),
+        (
+            "nan_position_without_bounds",
+            Broken::External(with(&|d| {
+                d.bin[4..8].copy_from_slice(&f32::NAN.to_le_bytes());
+                let a = d.json["accessors"][0].as_object_mut().unwrap();
+                a.remove("min");
+                a.remove("max");
+            })),
+            |e| matches!(e, GltfError::NonFinite { element: 0, .. }),
+            "POSITION accessor 0 has a NaN or infinite value at element 0",
+        ),
+        (
+            "buffer_from_a_device",
+            Broken::Json(good.with_buffer(Some("../../../../../../../../dev/urandom".into()))),
+            |e| matches!(e, GltfError::MissingBuffer { .. }),
+            "is outside the file's folder (allow it with --allow-outside-folder)",
+        ),
+        (
             "camera_zero_yfov",
             Broken::External(with(&|d| {
                 d.push(
@@ -1404,6 +1497,22 @@ fn broken_files_give_specific_errors_naming_the_file() {
         );
         assert_eq!(err.file(), file);
     }
+    // A relative URI out of the folder, to a file that is there: refused, unless allowed.
+    let sub = dir.join("sub");
+    std::fs::create_dir(&sub).unwrap();
+    let escape = write_broken(
+        &sub,
+        "escape",
+        Broken::Json(good.with_buffer(Some("../outside.bin".into()))),
+    );
+    std::fs::write(dir.join("outside.bin"), &good.bin).unwrap();
+    let err = gltf::load(&escape, &LoadOptions::DEFAULT).unwrap_err();
+    assert!(
+        err.to_string().contains("outside the file's folder"),
+        "{err}"
+    );
+    let allowed = LoadOptions::DEFAULT.with_outside_folder(true);
+    assert_eq!(gltf::load(&escape, &allowed).unwrap().stats.triangles, 1);
     let missing = dir.join("does_not_exist.glb");
     let err = gltf::load(&missing, &LoadOptions::DEFAULT).unwrap_err();
     assert!(matches!(err, GltfError::Unreadable { .. }), "{err}");

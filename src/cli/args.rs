@@ -85,6 +85,10 @@ pub struct GltfArgs {
     /// camera when the file has none).
     #[arg(long = "camera", value_name = "N")]
     pub camera: Option<usize>,
+    /// glTF files: read external buffers even where their URI leads outside the file's
+    /// folder (refused by default).
+    #[arg(long)]
+    pub allow_outside_folder: bool,
 }
 
 impl GltfArgs {
@@ -106,6 +110,7 @@ impl GltfArgs {
         let mut o = prefilter::scene::gltf::LoadOptions::DEFAULT;
         o.scene = self.scene;
         o.camera = self.camera;
+        o.allow_outside_folder = self.allow_outside_folder;
         o
     }
 }

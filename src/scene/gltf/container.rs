@@ -118,10 +118,13 @@ fn uri_to_path(uri: &str) -> Option<PathBuf> {
 }
 
 impl<'a> Loader<'a> {
+    /// Loads every buffer; with `allow_outside_folder` false, an external buffer must resolve
+    /// (after `..` and symbolic links) to a file inside `base_dir`.
     pub(super) fn load_buffers(
         &mut self,
         bin: Option<&'a [u8]>,
         base_dir: Option<&Path>,
+        allow_outside_folder: bool,
     ) -> Result<(), GltfError> {
         for (b, buffer) in self.root.buffers.iter().enumerate() {
             let needed = buffer.byte_length.0;
@@ -154,6 +157,25 @@ impl<'a> Loader<'a> {
                         )
                     })?;
                     let path = dir.join(relative);
+                    if !allow_outside_folder {
+                        let inside = std::fs::canonicalize(dir).and_then(|dir| {
+                            std::fs::canonicalize(&path).map(|file| file.starts_with(dir))
+                        });
+                        match inside {
+                            Ok(true) => {}
+                            Ok(false) => {
+                                return Err(missing(
+                                    uri,
+                                    format!(
+                                        "{} is outside the file's folder (allow it with \
+                                         --allow-outside-folder)",
+                                        path.display()
+                                    ),
+                                ));
+                            }
+                            Err(e) => return Err(missing(uri, format!("{}: {e}", path.display()))),
+                        }
+                    }
                     let mut data = Vec::new();
                     std::fs::File::open(&path)
                         .and_then(|f| f.take(needed).read_to_end(&mut data))

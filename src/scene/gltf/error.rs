@@ -79,9 +79,13 @@ pub enum GltfError {
     },
     #[error("{file}: no geometry: {reason}")]
     NoGeometry { file: String, reason: String },
-    #[error("{file}: needs about {needed} bytes, more than the limit of {limit}")]
+    /// The file, its buffers and meshes, or the image its camera asks for would need more
+    /// memory than [`LoadOptions::max_bytes`](super::LoadOptions::max_bytes).
+    #[error("{file}: {what} needs about {needed} bytes, more than the limit of {limit}")]
     TooLarge {
         file: String,
+        /// What needs the bytes, e.g. `the 100000x100000 image its camera asks for`.
+        what: String,
         needed: u64,
         limit: u64,
     },

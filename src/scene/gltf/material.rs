@@ -11,15 +11,24 @@ use crate::scene::{Lighting, Material};
 
 impl Loader<'_> {
     pub(super) fn material(&self, index: usize, m: &json::Material) -> Result<Material, GltfError> {
-        let [r, g, b, _] = m.pbr_metallic_roughness.base_color_factor.0;
-        let base_color = Vec3::new(r, g, b);
-        if !base_color.is_finite() {
+        let factor = m.pbr_metallic_roughness.base_color_factor.0;
+        if let Some(element) = factor.iter().position(|v| !v.is_finite()) {
             return Err(GltfError::NonFinite {
                 file: self.file.to_owned(),
                 what: format!("baseColorFactor of material {index}"),
-                element: 0,
+                element,
             });
         }
+        // The specification bounds every component to [0, 1]; a file outside is refused
+        // rather than clamped, so that a wrong file is not drawn as a plausible picture.
+        if let Some(k) = factor.iter().position(|v| !(0.0..=1.0).contains(v)) {
+            return Err(self.invalid(format!(
+                "material {index}: baseColorFactor[{k}] is {:?}, outside [0, 1]",
+                factor[k]
+            )));
+        }
+        let [r, g, b, _] = factor;
+        let base_color = Vec3::new(r, g, b);
         let unlit = m.extensions.as_ref().is_some_and(|e| e.unlit.is_some());
         Ok(Material {
             base_color,

@@ -7,7 +7,9 @@
 //! 1. **Container.** A `.glb` is split by our own chunk parser (header, `JSON` chunk, first
 //!    `BIN\0` chunk; unknown chunks are skipped); anything else must be JSON. The JSON is parsed
 //!    and validated by the `gltf` crate's `json` module. Required extensions other than
-//!    [`SUPPORTED_EXTENSIONS`] are refused by name.
+//!    [`SUPPORTED_EXTENSIONS`] are refused by name, and so is an `asset.version` other than
+//!    2.x. External buffers are relative file URIs that must resolve inside the file's folder
+//!    ([`LoadOptions::allow_outside_folder`] lifts that) or `data:` URIs.
 //! 2. **Traversal.** The chosen scene ([`LoadOptions::scene`], else the file's `scene`, else
 //!    scene 0) is walked depth-first, pre-order, children in file order. World matrices (f64)
 //!    are baked into positions; normals go through the inverse transpose; a node whose world
@@ -26,7 +28,8 @@
 //!    byte/short/int. Other attributes (texture coordinates, tangents, joints) are ignored.
 //! 5. **Primitives.** Modes triangles, triangle strip and triangle fan become triangles, in the
 //!    windings the glTF specification gives; points and lines are skipped and counted
-//!    ([`LoadStats::primitives_skipped`]). Triangles with a repeated index or exactly zero area
+//!    ([`LoadStats::primitives_skipped`]); a triangle list whose length is not a multiple of 3
+//!    is refused. Triangles with a repeated index or exactly zero area
 //!    (cross product of the world-space edge vectors, in f64) are skipped and counted
 //!    ([`LoadStats::degenerate_triangles`]), never fatal.
 //! 6. **Welding** (DESIGN §6). The adjacent-polygon list finds neighbours through shared vertex
@@ -38,7 +41,8 @@
 //!    neighbour. Each primitive of each mesh instance is its own [`Mesh`] (one material per
 //!    mesh); exporters split primitives by material, so an edge between two primitives is a
 //!    material boundary, which is tagged anyway. Vertices no kept triangle uses are dropped.
-//! 7. **Materials**: `baseColorFactor` (linear; alpha dropped), `doubleSided`,
+//! 7. **Materials**: `baseColorFactor` (linear; alpha dropped; a component outside [0, 1],
+//!    which the specification forbids, is refused, not clamped), `doubleSided`,
 //!    `KHR_materials_unlit`. Primitives without a material get glTF's default material (white,
 //!    lit, single-sided), appended after the file's materials. `COLOR_0` becomes
 //!    [`Mesh::colors`], a linear multiplier on the base colour, with or without a material.
@@ -125,6 +129,10 @@ pub struct LoadOptions {
     /// Memory bound in bytes ([`DEFAULT_MAX_BYTES`], 2 GiB): files whose estimated needs
     /// exceed it are refused before buffers are read.
     pub max_bytes: u64,
+    /// Reads external buffers whose relative URI resolves outside the file's folder (after
+    /// `..` and symbolic links); default `false`: such a file is refused, so a file cannot
+    /// make the loader read `../../etc/passwd` or a device.
+    pub allow_outside_folder: bool,
 }
 
 impl LoadOptions {
@@ -133,6 +141,7 @@ impl LoadOptions {
         scene: None,
         camera: None,
         max_bytes: DEFAULT_MAX_BYTES,
+        allow_outside_folder: false,
     };
 
     /// Loads scene `index` instead of the default one.
@@ -150,6 +159,12 @@ impl LoadOptions {
     /// Sets the memory bound in bytes.
     pub const fn with_max_bytes(mut self, max_bytes: u64) -> Self {
         self.max_bytes = max_bytes;
+        self
+    }
+
+    /// Allows (or refuses) external buffers outside the file's folder.
+    pub const fn with_outside_folder(mut self, allow: bool) -> Self {
+        self.allow_outside_folder = allow;
         self
     }
 }
@@ -183,8 +198,6 @@ pub struct LoadStats {
     pub vertices_welded: usize,
     /// Triangles skipped for a repeated index or zero area.
     pub degenerate_triangles: usize,
-    /// Indices left over at the end of a triangle list whose length is not a multiple of 3.
-    pub leftover_indices: usize,
     /// Emitted vertices whose normal has zero length (zero in the file, or flattened by a
     /// singular transform); they keep the zero normal, so lighting adds only ambient there.
     pub zero_normals: usize,
@@ -213,6 +226,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded, GltfError> {
     if size > options.max_bytes {
         return Err(GltfError::TooLarge {
             file,
+            what: "the file".into(),
             needed: size,
             limit: options.max_bytes,
         });
@@ -290,10 +304,34 @@ impl<'a> Loader<'a> {
         }
     }
 
-    /// Required extensions, then the `gltf` crate's validation (guarded against the one index
-    /// it does not check before use: a primitive's `POSITION` accessor).
+    /// The version (2.x, and a `minVersion` of at most 2.0), required extensions, then the
+    /// `gltf` crate's validation (guarded against the one index it does not check before use:
+    /// a primitive's `POSITION` accessor). `POSITION`'s `min` and `max`, which the loader
+    /// does not use, are not required: a file without them (as exporters write when a
+    /// position is NaN) gets the message of what is wrong with its values.
     pub(super) fn check_document(&self) -> Result<(), GltfError> {
         let root = self.root;
+        let version = |v: &str| {
+            let (major, minor) = v.split_once('.')?;
+            Some((major.parse::<u32>().ok()?, minor.parse::<u32>().ok()?))
+        };
+        let asset = &root.asset;
+        match version(&asset.version) {
+            Some((2, _)) => {}
+            _ => {
+                return Err(self.invalid(format!(
+                    "asset.version is \"{}\"; only glTF 2.x is supported",
+                    asset.version
+                )));
+            }
+        }
+        if let Some(min) = &asset.min_version
+            && version(min).is_none_or(|v| v > (2, 0))
+        {
+            return Err(self.invalid(format!(
+                "asset.minVersion is \"{min}\"; this loader reads glTF 2.0"
+            )));
+        }
         if let Some(name) = root
             .extensions_required
             .iter()
@@ -319,7 +357,12 @@ impl<'a> Loader<'a> {
         }
         let mut errors = Vec::new();
         root.validate(root, json::Path::new, &mut |path, error| {
-            errors.push(format!("{}: {error}", path()));
+            let path = path().to_string();
+            let bound =
+                path.ends_with("[\"POSITION\"].min") || path.ends_with("[\"POSITION\"].max");
+            if !bound {
+                errors.push(format!("{path}: {error}"));
+            }
         });
         if !errors.is_empty() {
             return Err(self.invalid(errors.join("; ")));
@@ -360,8 +403,12 @@ impl<'a> Loader<'a> {
             estimated_bytes: estimate(root, &traversal),
             ..LoadStats::default()
         };
-        self.check_bytes(stats.estimated_bytes, options)?;
-        self.load_buffers(bin, base_dir)?;
+        self.check_bytes(
+            || "loading its buffers and meshes".into(),
+            stats.estimated_bytes,
+            options,
+        )?;
+        self.load_buffers(bin, base_dir, options.allow_outside_folder)?;
 
         let mut materials = root
             .materials
@@ -431,6 +478,14 @@ impl<'a> Loader<'a> {
         };
         let (width, height) = default_size.unwrap_or(DEFAULT_SIZE);
         self.check_bytes(
+            || {
+                let asks = if default_size.is_some() {
+                    "its camera asks for"
+                } else {
+                    "by default"
+                };
+                format!("the {width}x{height} image {asks} ({BYTES_PER_PIXEL} bytes per pixel)")
+            },
             u64::from(width) * u64::from(height) * BYTES_PER_PIXEL,
             options,
         )?;
@@ -449,10 +504,16 @@ impl<'a> Loader<'a> {
         })
     }
 
-    pub(super) fn check_bytes(&self, needed: u64, options: &LoadOptions) -> Result<(), GltfError> {
+    pub(super) fn check_bytes(
+        &self,
+        what: impl FnOnce() -> String,
+        needed: u64,
+        options: &LoadOptions,
+    ) -> Result<(), GltfError> {
         if needed > options.max_bytes {
             return Err(GltfError::TooLarge {
                 file: self.file.to_owned(),
+                what: what(),
                 needed,
                 limit: options.max_bytes,
             });

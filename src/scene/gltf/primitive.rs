@@ -123,7 +123,17 @@ impl Loader<'_> {
                 .map(|i| [indices[i], indices[i + 1], indices[0]])
                 .collect(),
             _ => {
-                stats.leftover_indices += indices.len() % 3;
+                if !indices.len().is_multiple_of(3) {
+                    let of = if prim.indices.is_some() {
+                        "indices"
+                    } else {
+                        "vertices"
+                    };
+                    return Err(self.invalid(format!(
+                        "{what}: {} {of} in triangle mode, not a multiple of 3",
+                        indices.len()
+                    )));
+                }
                 indices
                     .chunks_exact(3)
                     .map(|t| [t[0], t[1], t[2]])
