@@ -20,10 +20,8 @@
 //! least vertex of their class joins the two, and the classes are numbered in order of their
 //! least vertex in place. Edges are then bucketed by their lower welded vertex with a counting
 //! sort and matched within each (small) bucket, reading only the vertex offsets, never the
-//! polygons. The cost is the one pass over the scene's vertex memory and the pages of the
-//! new arrays: on `mesh-field` (200k triangles, 600k vertex slots) about 17–25 ms against
-//! 75 ms for [`Adjacency::build_naive`], the plain twin (std's hash map of values, one sort of
-//! all edge tuples) that the tests hold it to: the two are equal.
+//! polygons. [`Adjacency::build_naive`] is the plain twin (std's hash map of values, one sort
+//! of all edge tuples) that the tests hold it to: the two are equal.
 
 use std::collections::HashMap;
 

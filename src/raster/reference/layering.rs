@@ -1,0 +1,160 @@
+//! The exact path's depth order: the polygons that reach a footprint, clipped to it; each
+//! overlapping pair ordered by its depth planes over their common part; the order graph sorted
+//! topologically (Kahn, smallest id first among the ready ones).
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use glam::DVec2;
+
+use super::{DEPTH_EPSILON, NotLayered, Prepared, ReferenceOptions, point_bounds};
+use crate::filter::Filter;
+use crate::geometry::clip;
+use crate::geometry::{PolygonId, ScreenScene};
+
+/// Two clipped polygons are separated when one has an edge with every vertex of the other at
+/// most this far (pixels) inside it.
+const SEPARATION_TOLERANCE: f64 = 1e-11;
+
+/// [`clip::separated`] at [`SEPARATION_TOLERANCE`].
+pub(super) fn separated(a: &[DVec2], b: &[DVec2]) -> bool {
+    clip::separated(a, b, SEPARATION_TOLERANCE)
+}
+
+/// The front-to-back order of the polygons that reach pixel `(x, y)`'s footprint under
+/// `filter`, or why the pixel is not layered. Polygons that fail the [`ScreenScene`]
+/// invariants are ignored, as in rendering.
+pub fn layer_order(
+    scene: &ScreenScene,
+    filter: Filter,
+    x: u32,
+    y: u32,
+) -> Result<Vec<PolygonId>, NotLayered> {
+    let prepared = Prepared::new(scene, filter, &ReferenceOptions::DEFAULT);
+    let center = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
+    let all: Vec<u32> = (0..scene.polygons.len() as u32)
+        .filter(|&k| prepared.valid[k as usize])
+        .collect();
+    let clipped = prepared.clip_candidates(&all, center);
+    let layers = prepared.layer(&clipped)?;
+    Ok(layers
+        .order
+        .iter()
+        .map(|&k| prepared.scene.polygons[clipped[k].index].id)
+        .collect())
+}
+
+/// One polygon clipped to a footprint.
+pub(super) struct Clipped {
+    /// Index (= id) in the scene.
+    pub(super) index: usize,
+    pub(super) pts: Vec<DVec2>,
+    pub(super) lo: DVec2,
+    pub(super) hi: DVec2,
+}
+
+/// A front-to-back order (indices into the clipped list) and who overlaps whom.
+pub(super) struct Layers {
+    pub(super) order: Vec<usize>,
+    pub(super) overlaps: Vec<Vec<usize>>,
+}
+
+impl Prepared<'_> {
+    /// The polygons (indices, ascending) that meet the footprint centred at `center`,
+    /// clipped to it.
+    pub(super) fn clip_candidates(&self, candidates: &[u32], center: DVec2) -> Vec<Clipped> {
+        let r = self.radius;
+        let footprint = clip::rect(center.x - r, center.y - r, center.x + r, center.y + r);
+        let mut out = Vec::new();
+        for &k in candidates {
+            let (lo, hi) = self.bounds[k as usize];
+            if lo.x >= center.x + r
+                || hi.x <= center.x - r
+                || lo.y >= center.y + r
+                || hi.y <= center.y - r
+            {
+                continue;
+            }
+            let poly = &self.scene.polygons[k as usize];
+            let pts = clip::intersect(&poly.point_vec(), &footprint);
+            if pts.is_empty() || clip::signed_area(&pts) <= self.area_epsilon {
+                continue;
+            }
+            let (lo, hi) = point_bounds(&pts);
+            out.push(Clipped {
+                index: k as usize,
+                pts,
+                lo,
+                hi,
+            });
+        }
+        out
+    }
+
+    /// Orders the clipped polygons front to back, or says why they cannot be.
+    pub(super) fn layer(&self, clipped: &[Clipped]) -> Result<Layers, NotLayered> {
+        let n = clipped.len();
+        let polys = &self.scene.polygons;
+        let mut behind: Vec<Vec<usize>> = vec![Vec::new(); n];
+        let mut indegree = vec![0usize; n];
+        let mut overlaps: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for i in 0..n {
+            for j in i + 1..n {
+                let (a, b) = (&clipped[i], &clipped[j]);
+                if !boxes_overlap(a.lo, a.hi, b.lo, b.hi) || separated(&a.pts, &b.pts) {
+                    continue;
+                }
+                let common = clip::intersect(&a.pts, &b.pts);
+                if common.is_empty() || clip::signed_area(&common) <= self.area_epsilon {
+                    continue;
+                }
+                let (pa, pb) = (&polys[a.index], &polys[b.index]);
+                let (lo, hi) = common
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |acc, p| {
+                        let d = pa.depth.at(p.x, p.y) - pb.depth.at(p.x, p.y);
+                        (acc.0.min(d), acc.1.max(d))
+                    });
+                // Ids ascend with the index, so on a tie `i` (smaller id) is in front.
+                let i_in_front = if hi <= DEPTH_EPSILON && lo >= -DEPTH_EPSILON {
+                    true
+                } else if lo >= -DEPTH_EPSILON {
+                    false
+                } else if hi <= DEPTH_EPSILON {
+                    true
+                } else {
+                    return Err(NotLayered::Interpenetrating { a: pa.id, b: pb.id });
+                };
+                let (front, back) = if i_in_front { (i, j) } else { (j, i) };
+                behind[front].push(back);
+                indegree[back] += 1;
+                overlaps[i].push(j);
+                overlaps[j].push(i);
+            }
+        }
+        let mut ready: BinaryHeap<Reverse<usize>> =
+            (0..n).filter(|&k| indegree[k] == 0).map(Reverse).collect();
+        let mut order = Vec::with_capacity(n);
+        while let Some(Reverse(k)) = ready.pop() {
+            order.push(k);
+            for &b in &behind[k] {
+                indegree[b] -= 1;
+                if indegree[b] == 0 {
+                    ready.push(Reverse(b));
+                }
+            }
+        }
+        if order.len() < n {
+            let polygons = (0..n)
+                .filter(|&k| indegree[k] > 0)
+                .map(|k| polys[clipped[k].index].id)
+                .collect();
+            return Err(NotLayered::Cyclic { polygons });
+        }
+        Ok(Layers { order, overlaps })
+    }
+}
+
+pub(super) fn boxes_overlap(alo: DVec2, ahi: DVec2, blo: DVec2, bhi: DVec2) -> bool {
+    alo.x < bhi.x && blo.x < ahi.x && alo.y < bhi.y && blo.y < ahi.y
+}
