@@ -57,11 +57,11 @@ pub fn box_coverage(poly: &[DVec2], center: DVec2) -> f64 {
 }
 
 /// A Gauss–Legendre rule mapped to `[0, 1]`: `(node, weight)` pairs.
-struct Rule(Vec<(f64, f64)>);
+pub(super) struct Rule(pub(super) Vec<(f64, f64)>);
 
 impl Rule {
     /// The `n`-point rule, by Newton's method on the Legendre polynomial.
-    fn gauss_legendre(n: usize) -> Rule {
+    pub(super) fn gauss_legendre(n: usize) -> Rule {
         let mut pairs = Vec::with_capacity(n);
         for i in 0..n {
             let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
@@ -102,16 +102,16 @@ fn legendre(n: usize, x: f64) -> (f64, f64) {
 }
 
 /// Per filter (in [`Filter::ALL`] order): the cut points and the rule.
-struct Plan {
+pub(super) struct Plan {
     /// Ascending, `±r` included.
-    knots: Vec<f64>,
+    pub(super) knots: Vec<f64>,
     /// The knots strictly inside `(-r, r)`, ascending.
-    inner: Vec<f64>,
-    rule: Rule,
+    pub(super) inner: Vec<f64>,
+    pub(super) rule: Rule,
 }
 
 impl Plan {
-    fn new(filter: Filter, knots: Vec<f64>, rule: Rule) -> Plan {
+    pub(super) fn new(filter: Filter, knots: Vec<f64>, rule: Rule) -> Plan {
         let r = filter.radius();
         let inner = knots
             .iter()
@@ -122,21 +122,29 @@ impl Plan {
     }
 }
 
+/// Where the edge integrals of `filter` are cut, ascending, `±r` included: its knots, and for
+/// the Gaussian also every multiple of [`GAUSSIAN_STEP`] from `-r`.
+pub(super) fn cut_knots(filter: Filter) -> Vec<f64> {
+    if filter.polynomial_degree().is_some() {
+        return filter.knots();
+    }
+    let r = filter.radius();
+    let steps = (2.0 * r / GAUSSIAN_STEP).round() as usize;
+    let mut knots: Vec<f64> = (0..=steps).map(|k| -r + k as f64 * GAUSSIAN_STEP).collect();
+    knots.extend(filter.knots());
+    knots.sort_by(f64::total_cmp);
+    knots.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+    knots
+}
+
 static PLANS: LazyLock<Vec<Plan>> = LazyLock::new(|| {
     Filter::ALL
         .iter()
-        .map(|&f| match f.polynomial_degree() {
-            Some(d) => Plan::new(f, f.knots(), Rule::gauss_legendre(d as usize + 1)),
-            None => {
-                let r = f.radius();
-                let steps = (2.0 * r / GAUSSIAN_STEP).round() as usize;
-                let mut knots: Vec<f64> =
-                    (0..=steps).map(|k| -r + k as f64 * GAUSSIAN_STEP).collect();
-                knots.extend(f.knots());
-                knots.sort_by(f64::total_cmp);
-                knots.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
-                Plan::new(f, knots, Rule::gauss_legendre(GAUSSIAN_POINTS))
-            }
+        .map(|&f| {
+            let points = f
+                .polynomial_degree()
+                .map_or(GAUSSIAN_POINTS, |d| d as usize + 1);
+            Plan::new(f, cut_knots(f), Rule::gauss_legendre(points))
         })
         .collect()
 });
@@ -147,10 +155,10 @@ fn plan(filter: Filter) -> &'static Plan {
 }
 
 /// Most knots (cut points of `h`) a plan may have; the Gaussian plan has 3.
-const MAX_KNOTS: usize = 32;
+pub(super) const MAX_KNOTS: usize = 32;
 /// Most cut points on one edge: two ends, a crossing of `y - cy` per inner knot and of
 /// `x - cx` per knot.
-const MAX_CUTS: usize = 2 + 2 * MAX_KNOTS;
+pub(super) const MAX_CUTS: usize = 2 + 2 * MAX_KNOTS;
 
 /// The signed Green's-theorem term of one edge block at pixel centre `center`.
 ///
@@ -314,7 +322,7 @@ fn integral_between_cuts(
 /// sorted. Every cut between the ends is positive and not NaN (it exceeds `t_lo ≥ 0`), so
 /// equal cuts have equal bits and the merge gives what any sort gives, bit for bit.
 #[inline(always)]
-fn ascending_cuts<const K: usize>(
+pub(super) fn ascending_cuts<const K: usize>(
     cuts: &mut [f64],
     (t_lo, t_hi): (f64, f64),
     knots: &[f64],

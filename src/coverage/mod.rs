@@ -29,6 +29,7 @@
 
 pub mod exact;
 pub mod mask;
+pub mod moments;
 pub mod table;
 pub mod tiler;
 
