@@ -9,7 +9,7 @@ use prefilter::geometry::clip::{intersect, is_convex, rect, signed_area, subtrac
 use prefilter::scene::patterns::{self, CHORD_ERROR_PX, Pattern};
 use prefilter::scene::{Mesh, Projection, Scene};
 
-const NAMES: [&str; 18] = [
+const NAMES: [&str; 19] = [
     "crow-parabolas",
     "slender-triangle",
     "picket-fence",
@@ -23,6 +23,7 @@ const NAMES: [&str; 18] = [
     "interpenetrating",
     "deep-stack",
     "crease-mesh",
+    "gouraud-ramps",
     "cyclic-overlap",
     "coplanar-decals",
     "horizontal-edge",
@@ -981,6 +982,66 @@ fn projection_keeps_every_front_polygon_of_every_pattern() {
                 s.input_polygons - s.culled,
                 "{what}"
             );
+        }
+    }
+}
+
+#[test]
+fn gouraud_ramps_go_from_0_to_1_across_8_px_normal_to_the_long_edge() {
+    use patterns::ramps::{RAMP_TRIANGLES, RAMP_WIDTH_PX};
+    for size in [(64, 64), (128, 128), (97, 61)] {
+        for t in [0.0, 3.0] {
+            let scene = build("gouraud-ramps", size, t);
+            let screen = prefilter::geometry::project(&scene, size.0, size.1);
+            assert_eq!(screen.polygons.len(), RAMP_TRIANGLES);
+            let mut depths: Vec<f64> = Vec::new();
+            for poly in &screen.polygons {
+                let p: Vec<DVec2> = poly.points().collect();
+                // The long edge, and the apex opposite it.
+                let k = (0..3)
+                    .max_by(|&i, &j| {
+                        let len = |i: usize| (p[(i + 1) % 3] - p[i]).length();
+                        len(i).total_cmp(&len(j))
+                    })
+                    .unwrap();
+                let (a, b, apex) = (p[k], p[(k + 1) % 3], p[(k + 2) % 3]);
+                let edge = (b - a).normalize();
+                let height = (apex - a).perp_dot(edge).abs();
+                assert!((height - RAMP_WIDTH_PX).abs() < 1e-3, "{height}");
+                assert!(
+                    edge.x.abs() > 0.05 && edge.y.abs() > 0.05,
+                    "slanted: {edge}"
+                );
+                // Every channel's gradient is normal to the long edge; the largest goes from 0
+                // to 1 over the 8 px.
+                let mut steepest = 0.0f64;
+                for c in [poly.color.r, poly.color.g, poly.color.b] {
+                    let g = DVec2::new(c.a, c.b);
+                    assert!(g.dot(edge).abs() < 1e-6, "gradient {g} along the edge");
+                    assert!(c.at(a.x, a.y).abs() < 1e-6 && c.at(b.x, b.y).abs() < 1e-6);
+                    steepest = steepest.max(g.length());
+                }
+                assert!((steepest * RAMP_WIDTH_PX - 1.0).abs() < 1e-5, "{steepest}");
+                assert!(poly.depth.a.abs() < 1e-9 && poly.depth.b.abs() < 1e-9);
+                depths.push(poly.depth.c);
+            }
+            // Distinct depths, drawn in an order unlike the depth order.
+            let mut sorted = depths.clone();
+            sorted.sort_by(f64::total_cmp);
+            sorted.dedup();
+            assert_eq!(sorted.len(), RAMP_TRIANGLES);
+            assert_ne!(sorted, depths);
+            // Each overlaps others.
+            for (i, pi) in screen.polygons.iter().enumerate() {
+                let a = pi.point_vec();
+                let overlaps = screen
+                    .polygons
+                    .iter()
+                    .enumerate()
+                    .filter(|&(j, pj)| j != i && signed_area(&intersect(&a, &pj.point_vec())) > 1.0)
+                    .count();
+                assert!(overlaps >= 3, "{size:?}: triangle {i} overlaps {overlaps}");
+            }
         }
     }
 }

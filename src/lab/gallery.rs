@@ -1,8 +1,8 @@
 //! The failure gallery: every method on every scene built to make some method fail — the
 //! depth-buffer cases of Crow's §"hidden surfaces" (`behind-edge`, `interpenetrating`,
 //! `cyclic-overlap`, `deep-stack`), seams between shared edges (`tessellated-plane`), the
-//! slender triangle of Fig. 15, the small objects of Fig. 13 and the picket fence past
-//! Nyquist — on one page: a PNG of stacked contact sheets (one per scene, as in
+//! slender triangle of Fig. 15, the small objects of Fig. 13, the picket fence past Nyquist
+//! and colour ramps across slender polygons (`gouraud-ramps`, shading) — on one page: a PNG of stacked contact sheets (one per scene, as in
 //! [`super::compare`]) and a markdown report with each method's error figures, plus the
 //! [continuity](super::continuity) figure of each method on the slender triangle.
 
@@ -34,6 +34,7 @@ pub const FAILURE_SCENES: &[&str] = &[
     "slender-triangle",
     "small-objects",
     "picket-fence",
+    "gouraud-ramps",
 ];
 
 /// Image size of the gallery's renders.

@@ -22,6 +22,7 @@ pub mod cube;
 pub mod edges;
 pub mod fields;
 pub mod radial;
+pub mod ramps;
 pub mod visibility;
 
 use glam::{DVec2, Vec3};
@@ -130,6 +131,14 @@ static PATTERNS: &[Pattern] = &[
                   creases where vertices are split (still)",
         default_size: (256, 256),
         build: crease::build,
+    },
+    Pattern {
+        name: "gouraud-ramps",
+        summary: "10 slanted, overlapping triangles at distinct depths whose colour goes from \
+                  0 to 1 across 8 px normal to their long edge, over a light background; t \
+                  moves them 1/8 px per unit",
+        default_size: (128, 128),
+        build: ramps::gouraud_ramps,
     },
     Pattern {
         name: "cyclic-overlap",
