@@ -53,11 +53,13 @@ fn compare_writes_table_csv_json_images_and_sheet_and_orders_the_errors() {
     for m in &c.rows {
         assert!(table.contains(&m.name), "{table}");
     }
-    assert!(table.contains("RMSE") && table.contains("vs point") && table.contains("B/px"));
+    assert!(table.contains("RMSE") && table.contains("× point") && table.contains("B/px"));
 
     let tmp = TempDir::new("compare", "slender");
     let dir = tmp.join("out");
     let written = c.write(&dir).unwrap();
+    assert!(written.warnings.is_empty(), "{:?}", written.warnings);
+    let written = written.files;
     assert_eq!(written.len(), 2 + 4 + 1);
     let csv = std::fs::read_to_string(dir.join("compare.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
@@ -92,10 +94,7 @@ fn point_is_timed_as_the_baseline_when_not_listed() {
     assert!(c.point_median_s > 0.0);
     assert_eq!(c.rows.len(), 2);
     assert!(c.rows[0].time_vs_point.is_finite() && c.rows[0].time_vs_point > 0.0);
-    assert!(
-        c.table()
-            .contains("point timed as the baseline, not listed")
-    );
+    assert!(c.table().contains("timed as the baseline, not listed"));
 }
 
 #[test]

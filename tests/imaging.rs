@@ -10,7 +10,7 @@ use prefilter::imaging::font::{text_height, text_width};
 use prefilter::imaging::heatmap::ramp;
 use prefilter::imaging::{
     Crop, ImageError, LinearImage, SheetError, SheetOptions, TransferCurve, contact_sheet,
-    read_image, write_image, write_image_with,
+    contact_sheet_with_layout, read_image, write_image, write_image_with,
 };
 
 mod common;
@@ -185,18 +185,34 @@ fn sheet_without_reference_has_the_expected_layout() {
     let a = edge_image();
     let b = LinearImage::filled(10, 20, Vec3::splat(0.5));
     let options = SheetOptions::default();
-    let sheet = contact_sheet(&[("a", &a), ("bb", &b)], &options).unwrap();
-    // Columns of width max(image, label): 16 and 11 (labels are 5 and 11 px); rows: label 7,
-    // image max(12, 20) = 20; padding 4 around and between.
-    assert_eq!(text_width("bb", 1), 11);
-    assert_eq!(sheet.width, 4 + 16 + 4 + 11 + 4);
-    assert_eq!(sheet.height, 4 + 7 + 4 + 20 + 4);
-    // Images copied exactly, centred in their columns.
-    assert_eq!(sheet.crop(4, 15, 16, 12).unwrap(), a);
-    assert_eq!(sheet.crop(24, 15, 10, 20).unwrap(), b);
-    // Labels are drawn in the text colour in the label row; the rest is background.
-    let label_a = sheet.crop(4, 4, 16, 7).unwrap();
-    assert!(label_a.pixels.contains(&options.text_color));
+    let (sheet, layout) = contact_sheet_with_layout(&[("a", &a), ("bb", &b)], &options).unwrap();
+    assert_eq!(layout.shrink, 1);
+    let [ca, cb] = layout.columns.as_slice() else {
+        panic!("{layout:?}")
+    };
+    // Images copied exactly where the layout says, centred in columns as wide as the widest
+    // of image and label, the columns twice the padding apart and right of the row names.
+    assert_eq!(sheet.crop(ca.image.x, ca.image.y, 16, 12).unwrap(), a);
+    assert_eq!(sheet.crop(cb.image.x, cb.image.y, 10, 20).unwrap(), b);
+    assert_eq!(ca.width, 16.max(text_width("a", 1)));
+    assert_eq!(cb.width, 10.max(text_width("bb", 1)));
+    assert_eq!(cb.x, ca.x + ca.width + 8);
+    assert!(ca.x >= 4 + text_width("image", 1) + 8, "{ca:?}");
+    assert_eq!(ca.image.y, cb.image.y);
+    assert_eq!(sheet.width, cb.x + cb.width + 4);
+    assert_eq!(sheet.height, 4 + text_height(1) + 4 + 20 + 4);
+    // Labels are drawn in the label row, the row name beside the images; the corners are
+    // background.
+    let ink = |x: u32, y: u32, w: u32, h: u32| {
+        sheet
+            .crop(x, y, w, h)
+            .unwrap()
+            .pixels
+            .iter()
+            .any(|p| p.x > 0.5)
+    };
+    assert!(ink(ca.x, 4, ca.width, text_height(1)));
+    assert!(ink(4, ca.image.y, text_width("image", 1), text_height(1)));
     assert_eq!(sheet.get(0, 0), options.background);
     assert_eq!(
         sheet.get(sheet.width - 1, sheet.height - 1),
@@ -221,61 +237,63 @@ fn sheet_with_reference_and_crop_shows_zoom_heat_map_and_legend() {
         zoom: 3,
         ..SheetOptions::default()
     };
-    let sheet = contact_sheet(&[("ref", &reference), ("off", &off)], &options).unwrap();
-
-    // Captions: "rmse 0.00e0" (11 chars) and the RMSE of one channel off by 0.3 over
-    // 3 × 192 channels; the legend reads "3.00e-1 max |err|" (auto scale = largest error).
+    let (sheet, layout) =
+        contact_sheet_with_layout(&[("ref", &reference), ("off", &off)], &options).unwrap();
+    let [c0, c1] = layout.columns.as_slice() else {
+        panic!("{layout:?}")
+    };
+    // Columns as wide as their captions ("RMSE 0.00e0" and the RMSE of one channel off by
+    // 0.3 over 3 × 192 channels), rows: label, image, zoom, heat map, caption, legend.
     let rmse = ((0.3f64 * 0.3) / (3.0 * 192.0)).sqrt();
-    let caption = format!("rmse {rmse:.2e}");
-    assert_eq!(caption.len(), 12);
-    let (w0, w1) = (text_width("rmse 0.00e0", 1), text_width(&caption, 1));
-    assert_eq!((w0, w1), (65, 71));
-    let legend = 5 + 8 + 96 + text_width("3.00e-1 max |err|", 1);
-    assert_eq!(sheet.width, (4 + w0 + 4 + w1 + 4).max(8 + legend));
+    assert_eq!(c1.width, text_width(&format!("RMSE {rmse:.2e}"), 1));
+    assert_eq!(c0.width, text_width("RMSE 0.00e0", 1));
     let th = text_height(1);
-    // label, image, zoom (5 × 3), heat map (5 × 3), caption, legend.
     assert_eq!(
         sheet.height,
         4 + (th + 4) + (12 + 4) + (15 + 4) + (15 + 4) + (th + 4) + (th + 4)
     );
-
-    let (x0, x1) = (4 + (w0 - 16) / 2, 4 + w0 + 4 + (w1 - 16) / 2);
-    let (zx0, zx1) = (4 + (w0 - 18) / 2, 4 + w0 + 4 + (w1 - 18) / 2);
-    let (img_y, zoom_y, heat_y) = (15, 31, 50);
+    for c in [c0, c1] {
+        assert_eq!(c.zoom.unwrap().width, 18);
+        assert_eq!(c.heat.unwrap().height, 15);
+    }
+    let (x0, img_y) = (c0.image.x, c0.image.y);
     // The full image, with the crop outlined just outside the crop rectangle.
     assert_eq!(sheet.get(x0 + 4, img_y + 4), reference.get(4, 4));
     assert_eq!(sheet.get(x0 + 3, img_y + 3), options.highlight);
     assert_eq!(sheet.get(x0 + 10, img_y + 9), options.highlight);
     assert_eq!(sheet.get(x0 + 2, img_y + 2), reference.get(2, 2));
     // The zoom: crop pixel (i, j) is the 3 × 3 block at (3i, 3j).
+    let (z0, z1) = (c0.zoom.unwrap(), c1.zoom.unwrap());
     for j in 0..5 {
         for i in 0..6 {
             for (dx, dy) in [(0, 0), (2, 2), (1, 2)] {
-                let s = sheet.get(zx0 + 3 * i + dx, zoom_y + 3 * j + dy);
+                let s = sheet.get(z0.x + 3 * i + dx, z0.y + 3 * j + dy);
                 assert_eq!(s, reference.get(4 + i, 4 + j), "zoom ({i}, {j})");
-                let s = sheet.get(zx1 + 3 * i + dx, zoom_y + 3 * j + dy);
+                let s = sheet.get(z1.x + 3 * i + dx, z1.y + 3 * j + dy);
                 assert_eq!(s, off.get(4 + i, 4 + j), "zoom ({i}, {j})");
             }
         }
     }
     // Heat maps: zero error everywhere for the reference; the changed pixel at full scale.
+    let (h0, h1) = (c0.heat.unwrap(), c1.heat.unwrap());
     for j in 0..15 {
         for i in 0..18 {
-            assert_eq!(sheet.get(zx0 + i, heat_y + j), ramp(0.0));
+            assert_eq!(sheet.get(h0.x + i, h0.y + j), ramp(0.0));
             let want = if (i / 3, j / 3) == (2, 2) {
                 ramp(1.0)
             } else {
                 ramp(0.0)
             };
-            assert_eq!(sheet.get(zx1 + i, heat_y + j), want, "heat ({i}, {j})");
+            assert_eq!(sheet.get(h1.x + i, h1.y + j), want, "heat ({i}, {j})");
         }
     }
     // The legend's bar runs from ramp(0) to ramp(1) on the bottom text row.
     let legend_y = sheet.height - 4 - th;
-    assert_eq!(sheet.get(4 + 5 + 4, legend_y), ramp(0.0));
-    assert_eq!(sheet.get(4 + 5 + 4 + 95, legend_y + th - 1), ramp(1.0));
+    let bar_x = 4 + text_width("0", 1) + 4;
+    assert_eq!(sheet.get(bar_x, legend_y), ramp(0.0));
+    assert_eq!(sheet.get(bar_x + 95, legend_y + th - 1), ramp(1.0));
     // The second column's image holds the changed pixel.
-    assert_eq!(sheet.get(x1 + 6, img_y + 6), off.get(6, 6));
+    assert_eq!(sheet.get(c1.image.x + 6, c1.image.y + 6), off.get(6, 6));
 
     // Written as a PNG for inspection.
     let wide = SheetOptions {
@@ -286,6 +304,42 @@ fn sheet_with_reference_and_crop_shows_zoom_heat_map_and_legend() {
     };
     let big = contact_sheet(&[("reference", &reference), ("off by 0.3", &off)], &wide).unwrap();
     write_image(&big, kept("sheet.png")).unwrap();
+}
+
+#[test]
+fn a_sheet_too_wide_shows_its_images_shrunk_and_labels_never_touch() {
+    // Eight 600-pixel-wide images would make a sheet of about 5000 px: shown shrunk by 2,
+    // each pixel the mean of a 2 × 2 block.
+    let reference = LinearImage::filled(600, 40, Vec3::splat(0.25));
+    let images: Vec<LinearImage> = (0..8).map(|_| reference.clone()).collect();
+    let labels: Vec<String> = (0..8).map(|i| format!("method/number-{i}")).collect();
+    let entries: Vec<(&str, &LinearImage)> =
+        labels.iter().map(String::as_str).zip(&images).collect();
+    let options = SheetOptions {
+        reference: Some(&reference),
+        ..SheetOptions::default()
+    };
+    let (sheet, layout) = contact_sheet_with_layout(&entries, &options).unwrap();
+    assert_eq!(layout.shrink, 2);
+    assert!(sheet.width <= 4096, "{}", sheet.width);
+    assert_eq!(layout.columns[0].image.width, 300);
+    for pair in layout.columns.windows(2) {
+        assert!(pair[0].x + pair[0].width + 8 <= pair[1].x, "{pair:?}");
+    }
+    // Narrow images: labels wider than them break after a slash, and columns stay apart.
+    let small = LinearImage::filled(24, 24, Vec3::splat(0.5));
+    let narrow: Vec<(&str, &LinearImage)> = ["supersample/grid:4", "priority/adjacency=off"]
+        .into_iter()
+        .map(|l| (l, &small))
+        .collect();
+    let (_, layout) = contact_sheet_with_layout(&narrow, &SheetOptions::default()).unwrap();
+    assert_eq!(layout.columns[0].label_lines, ["supersample/", "grid:4"]);
+    assert_eq!(
+        layout.columns[1].label_lines,
+        ["priority/", "adjacency=off"]
+    );
+    let (a, b) = (&layout.columns[0], &layout.columns[1]);
+    assert!(a.x + a.width + 8 <= b.x);
 }
 
 #[test]
@@ -345,15 +399,20 @@ fn sheet_refuses_bad_input() {
 
 #[test]
 fn font_sheet_for_inspection() {
-    // Every printable glyph, rendered large, written for a human to look at; and checked to
-    // put ink in every character cell but the space.
+    // Every printable character, rendered large, written for a human to look at; and checked
+    // to put ink within its advance for every character but the space.
     let text: String = (32u8..=126).map(|c| c as char).collect();
-    let mut img = LinearImage::black(text_width(&text[..48], 3) + 6, 2 * 8 * 3 + 6);
+    let line_h = text_height(3);
+    let mut img = LinearImage::black(text_width(&text[..48], 3) + 6, 2 * line_h + 6);
     prefilter::imaging::font::draw_text(&mut img, 3, 3, &text[..48], 3, Vec3::ONE);
-    prefilter::imaging::font::draw_text(&mut img, 3, 3 + 24, &text[48..], 3, Vec3::ONE);
-    for (k, c) in text[1..48].chars().enumerate() {
-        let cell = img.crop(3 + 18 * (k as u32 + 1), 3, 15, 21).unwrap();
-        assert!(cell.pixels.contains(&Vec3::ONE), "no ink for {c:?}");
+    prefilter::imaging::font::draw_text(&mut img, 3, 3 + line_h as i64, &text[48..], 3, Vec3::ONE);
+    for (k, c) in text[..48].char_indices().skip(1) {
+        let (x0, x1) = (
+            3 + text_width(&text[..k], 3),
+            3 + text_width(&text[..=k], 3),
+        );
+        let cell = img.crop(x0, 3, (x1 - x0).max(1), line_h).unwrap();
+        assert!(cell.pixels.iter().any(|p| p.x > 0.3), "no ink for {c:?}");
     }
     write_image(&img, kept("font.png")).unwrap();
 }

@@ -64,7 +64,7 @@ fn a_small_sweep_writes_csv_json_and_charts() {
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(header, CSV_COLUMNS);
-    let text_columns = ["scene", "filter", "spec", "name", "family", "label"];
+    let text_columns = ["scene", "filter", "spec", "name", "family", "label", "host"];
     let mut rows = 0;
     for line in lines {
         let fields: Vec<&str> = line.split(',').collect();

@@ -268,7 +268,7 @@ fn the_cli_runs_the_quick_preset_and_rejects_bad_counts() {
     let json: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("scaling.json")).unwrap()).unwrap();
     assert_eq!(json["rows"].as_array().unwrap().len(), 4);
-    assert_eq!(json["threads"].as_u64(), Some(2));
+    assert_eq!(json["threads"], serde_json::json!([2]));
     assert!(dir.join("charts/time-vs-triangles.png").is_file());
     assert!(!dir.join("charts/time-vs-pixels.png").exists());
 

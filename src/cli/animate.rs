@@ -5,7 +5,8 @@
 use std::path::PathBuf;
 
 use prefilter::filter::Filter;
-use prefilter::lab::animate::{AnimateOptions, animate};
+use prefilter::lab::animate::{AnimateOptions, animate_in};
+use prefilter::lab::manifest::RunOutcome;
 use prefilter::raster::reference::ReferenceOptions;
 use prefilter::scene::source::SceneSource;
 
@@ -13,6 +14,8 @@ use prefilter::output::check_output_folder;
 
 use super::args::{MAX_TIME, Size};
 use super::compare::methods_or_default;
+use super::merge::RunArgs;
+use super::sweep::{progress_bar, shard_note};
 
 #[derive(clap::Args, Debug)]
 pub struct AnimateArgs {
@@ -37,6 +40,11 @@ pub struct AnimateArgs {
     /// The reference's supersampler samples per pixel.
     #[arg(long, value_name = "N", default_value_t = ReferenceOptions::DEFAULT.samples_per_pixel)]
     pub reference_samples: u32,
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// No progress bar (it is also hidden when stderr is not a terminal).
+    #[arg(long, short)]
+    pub quiet: bool,
     /// Output folder (default animate-SCENE).
     #[arg(short, long, value_name = "DIR")]
     pub output: Option<PathBuf>,
@@ -68,7 +76,24 @@ pub fn run(args: AnimateArgs) -> Result<(), Box<dyn std::error::Error>> {
         size: args.size.map(|Size(w, h)| (w, h)),
         reference_samples: args.reference_samples,
     };
-    let anim = animate(&source, &options)?;
+    let control = args.run.control();
+    let progress = progress_bar(args.quiet);
+    let (anim, rendered, written) = match animate_in(&dir, &source, &options, control, &progress)? {
+        RunOutcome::NothingToDo { rows } => {
+            println!(
+                "nothing to do: the {rows} frames of shard {} are all in {}",
+                control.shard,
+                dir.display()
+            );
+            return Ok(());
+        }
+        RunOutcome::Ran {
+            measured,
+            result,
+            written,
+        } => (result, measured, written),
+    };
+    progress.finish_and_clear();
     for t in &anim.tracks {
         let s = &t.summary;
         println!(
@@ -82,7 +107,11 @@ pub fn run(args: AnimateArgs) -> Result<(), Box<dyn std::error::Error>> {
                 .map_or(String::new(), |c| format!("  crawl max {c:.3} px"))
         );
     }
-    let written = anim.write(&dir)?;
-    println!("wrote {} files to {}", written.len(), dir.display());
+    println!(
+        "{rendered} frames rendered{} -> {} files in {}",
+        shard_note(control.shard),
+        written.len(),
+        dir.display()
+    );
     Ok(())
 }

@@ -78,6 +78,9 @@ pub fn run(args: CompareArgs) -> Result<(), Box<dyn std::error::Error>> {
     let result = lab::compare::compare(&source.name(), &screen, &options)?;
     print!("{}", result.table());
     let written = result.write(&dir)?;
-    println!("wrote {} files to {}", written.len(), dir.display());
+    for w in &written.warnings {
+        eprintln!("warning: {w}");
+    }
+    println!("wrote {} files to {}", written.files.len(), dir.display());
     Ok(())
 }

@@ -3,6 +3,7 @@
 mod animate;
 mod args;
 mod compare;
+mod merge;
 mod render;
 mod scaling;
 mod scenes;
@@ -40,6 +41,8 @@ enum Command {
     Gallery(sweep::GalleryArgs),
     /// Time and bytes per pixel against triangle count and resolution, with growth exponents.
     Scaling(scaling::ScalingArgs),
+    /// Join the shard folders of one sweep, animate or scaling run (`--shard I/N`) into one.
+    Merge(merge::MergeArgs),
 }
 
 /// `n` and the noun, plural unless `n` is 1: "1 scene", "3 scenes".
@@ -87,6 +90,7 @@ pub fn run() -> ExitCode {
         Command::Animate(args) => animate::run(args),
         Command::Gallery(args) => sweep::run_gallery(args),
         Command::Scaling(args) => scaling::run(args),
+        Command::Merge(args) => merge::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

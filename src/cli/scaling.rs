@@ -2,17 +2,18 @@
 //! method, with the fitted growth exponents — tables, CSV, JSON, markdown and log–log charts.
 //! See [`prefilter::lab::scaling`].
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::str::FromStr;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use prefilter::filter::Filter;
+use prefilter::lab::manifest::RunOutcome;
 use prefilter::lab::scaling::{self, DEFAULT_SCALING_METHODS, ScalingOptions};
 use prefilter::output::check_output_folder;
 use prefilter::raster::Method;
 
 use super::args::Size;
+use super::merge::RunArgs;
+use super::sweep::{progress_bar, shard_note};
 
 /// A triangle count: a whole number, optionally with a `k` (thousand) or `M` (million)
 /// suffix (`1000`, `4k`, `2.5k`, `1M`).
@@ -85,6 +86,8 @@ pub struct ScalingArgs {
     /// override it.
     #[arg(long)]
     pub quick: bool,
+    #[command(flatten)]
+    pub run: RunArgs,
     /// No progress bar (it is also hidden when stderr is not a terminal).
     #[arg(long, short)]
     pub quiet: bool,
@@ -143,26 +146,29 @@ fn options(args: &ScalingArgs) -> Result<ScalingOptions, Box<dyn std::error::Err
 pub fn run(args: ScalingArgs) -> Result<(), Box<dyn std::error::Error>> {
     let options = options(&args)?;
     check_output_folder(&args.out)?;
-    let progress = if args.quiet || !std::io::stderr().is_terminal() {
-        ProgressBar::hidden()
-    } else {
-        let p = ProgressBar::new(options.render_count());
-        if let Ok(style) =
-            ProgressStyle::with_template("{elapsed_precise} {wide_bar} {pos}/{len} eta {eta} {msg}")
-        {
-            p.set_style(style);
+    let control = args.run.control();
+    let progress = progress_bar(args.quiet);
+    match scaling::run_in(&args.out, &options, control, &progress)? {
+        RunOutcome::NothingToDo { rows } => println!(
+            "nothing to do: the {rows} measurements of shard {} are all in {}",
+            control.shard,
+            args.out.display()
+        ),
+        RunOutcome::Ran {
+            measured,
+            result,
+            written,
+        } => {
+            progress.finish_and_clear();
+            print!("{}", result.table());
+            println!(
+                "{measured} measured{} -> {} files in {} (scaling.md there)",
+                shard_note(control.shard),
+                written.len(),
+                args.out.display()
+            );
         }
-        p
-    };
-    let result = scaling::run(&options, &progress)?;
-    progress.finish_and_clear();
-    print!("{}", result.table());
-    let written = result.write(&args.out)?;
-    println!(
-        "wrote {} files to {} (scaling.md there)",
-        written.len(),
-        args.out.display()
-    );
+    }
     Ok(())
 }
 

@@ -8,9 +8,10 @@ use std::path::PathBuf;
 use indicatif::{ProgressBar, ProgressStyle};
 use prefilter::filter::Filter;
 use prefilter::lab::gallery::{DEFAULT_GALLERY_SIZE, GalleryOptions, gallery};
+use prefilter::lab::manifest::RunOutcome;
 use prefilter::lab::sweep::{
     DEFAULT_FILTERS, DEFAULT_GRID, DEFAULT_REPEATS, DEFAULT_SIZE, SweepOptions, default_scenes,
-    parse_grid, render_count,
+    parse_grid,
 };
 use prefilter::lab::{self, LabError};
 use prefilter::output::check_output_folder;
@@ -20,6 +21,7 @@ use prefilter::raster::reference::ReferenceOptions;
 use super::args::Size;
 use super::compare::methods_or_default;
 use super::count;
+use super::merge::RunArgs;
 
 #[derive(clap::Args, Debug)]
 pub struct SweepArgs {
@@ -49,6 +51,8 @@ pub struct SweepArgs {
     /// The reference's supersampler samples per pixel.
     #[arg(long, value_name = "N", default_value_t = ReferenceOptions::DEFAULT.samples_per_pixel)]
     pub reference_samples: u32,
+    #[command(flatten)]
+    pub run: RunArgs,
     /// No progress bar (it is also hidden when stderr is not a terminal).
     #[arg(long, short)]
     pub quiet: bool,
@@ -116,30 +120,56 @@ pub fn run(args: SweepArgs) -> Result<(), Box<dyn std::error::Error>> {
         repeats: args.repeats.max(1),
         reference_samples: args.reference_samples,
     };
-    let progress = if args.quiet || !std::io::stderr().is_terminal() {
-        ProgressBar::hidden()
-    } else {
-        let p = ProgressBar::new(render_count(&options));
-        if let Ok(style) =
-            ProgressStyle::with_template("{elapsed_precise} {wide_bar} {pos}/{len} eta {eta} {msg}")
-        {
-            p.set_style(style);
+    let progress = progress_bar(args.quiet);
+    match lab::sweep::run_in(&args.output, &options, args.run.control(), &progress)? {
+        RunOutcome::NothingToDo { rows } => println!(
+            "nothing to do: the {rows} measurements of shard {} are all in {}",
+            args.run.control().shard,
+            args.output.display()
+        ),
+        RunOutcome::Ran {
+            measured,
+            result,
+            written,
+        } => {
+            progress.finish_and_clear();
+            println!(
+                "{} ({measured} new; {} × {} × {}{}) -> {} in {} (see README.md there)",
+                count(result.rows.len(), "measurement"),
+                count(result.scenes.len(), "scene"),
+                count(result.methods.len(), "method"),
+                count(result.filters.len(), "filter"),
+                shard_note(args.run.control().shard),
+                count(written.len(), "file"),
+                args.output.display()
+            );
         }
-        p
-    };
-    let result = lab::sweep::run(&options, &progress)?;
-    progress.finish_and_clear();
-    let written = result.write(&args.output)?;
-    println!(
-        "{} ({} × {} × {}) -> {} in {} (see README.md there)",
-        count(result.rows.len(), "measurement"),
-        count(result.scenes.len(), "scene"),
-        count(result.methods.len(), "method"),
-        count(result.filters.len(), "filter"),
-        count(written.len(), "file"),
-        args.output.display()
-    );
+    }
     Ok(())
+}
+
+/// `, shard 2/3` for a shard, nothing for a whole run.
+pub fn shard_note(shard: prefilter::lab::shard::Shard) -> String {
+    if shard.is_whole() {
+        String::new()
+    } else {
+        format!(", shard {shard}")
+    }
+}
+
+/// A progress bar on stderr, hidden with `quiet` or when stderr is not a terminal; its
+/// length is set by the run.
+pub fn progress_bar(quiet: bool) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let p = ProgressBar::new(0);
+    if let Ok(style) =
+        ProgressStyle::with_template("{elapsed_precise} {wide_bar} {pos}/{len} eta {eta} {msg}")
+    {
+        p.set_style(style);
+    }
+    p
 }
 
 pub fn run_gallery(args: GalleryArgs) -> Result<(), Box<dyn std::error::Error>> {

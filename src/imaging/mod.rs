@@ -9,7 +9,10 @@ pub mod sheet;
 
 pub use encode::{ImageError, TransferCurve, read_image, write_image, write_image_with};
 pub use heatmap::heatmap;
-pub use sheet::{Crop, SheetError, SheetOptions, contact_sheet};
+pub use sheet::{
+    ColumnLayout, Crop, SheetError, SheetLayout, SheetOptions, contact_sheet,
+    contact_sheet_with_layout,
+};
 
 use glam::Vec3;
 

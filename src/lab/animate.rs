@@ -17,16 +17,19 @@
 //!   the columns whose footprint lies inside the rectangle, minus the true top (the polygon's
 //!   smallest y). Elsewhere it is not defined (`NaN` in the CSV, absent in the JSON).
 
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 use image::codecs::gif::{GifEncoder, Repeat};
 use image::{Delay, DynamicImage, Frame};
-use serde::Serialize;
+use indicatif::ProgressBar;
+use serde::{Deserialize, Serialize};
 
 use crate::filter::Filter;
 use crate::geometry::{ScreenScene, project};
 use crate::imaging::LinearImage;
-use crate::imaging::encode::{TransferCurve, to_rgb8};
+use crate::imaging::encode::{TransferCurve, read_image, to_rgb8, write_image};
 use crate::imaging::font::{draw_text, text_height};
 use crate::metrics::luminance;
 use crate::metrics::temporal::{self, TemporalError};
@@ -35,6 +38,12 @@ use crate::scene::gltf::LoadOptions;
 use crate::scene::source::SceneSource;
 
 use super::chart::{Chart, Series};
+use super::manifest::{
+    Manifest, ROWS, RunControl, RunKind, RunOutcome, host_name, open_run, thread_count,
+};
+use super::merge::{MergeReport, ShardDir, join_rows, read_journals, shard_grid, write_merged};
+use super::shard::{Shard, UnitKey};
+use super::sweep::image_hash;
 use super::table::csv;
 use super::{LabError, create_dir, file_stem, reference_method, write_text};
 use crate::output::AtomicFile;
@@ -55,7 +64,7 @@ pub struct AnimateOptions {
 
 /// Where crawl is measured: the columns summed, the two luminances, and the true edge row of
 /// each frame.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CrawlSpec {
     pub columns: std::ops::Range<u32>,
     pub background: f64,
@@ -131,6 +140,9 @@ pub struct Animation {
     pub height: u32,
     pub filter: String,
     pub times: Vec<f64>,
+    /// The slice of the animation's frames rendered into the folder (1/1 when whole).
+    pub shard: Shard,
+    /// The tracks whose frames, and the reference's, were all there: the reference's first.
     pub tracks: Vec<Track>,
     /// Frames per track, same order.
     #[serde(skip)]
@@ -196,6 +208,48 @@ pub fn track(
     })
 }
 
+/// Where crawl is measured in an animation and the true edge row of every frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Crawl {
+    pub spec: CrawlSpec,
+    /// The polygon's smallest y, per frame.
+    pub truth: Vec<f64>,
+}
+
+/// The crawl set-up of an animation's frames ([`crawl_spec`] of the first).
+pub fn crawl_of(screens: &[ScreenScene], filter: Filter) -> Option<Crawl> {
+    let spec = crawl_spec(screens.first()?, filter)?;
+    let truth = screens
+        .iter()
+        .map(|s| s.polygons.first().map_or(f64::NAN, |p| p.bounds().0.y))
+        .collect();
+    Some(Crawl { spec, truth })
+}
+
+/// The tracks of `renders` — `(spec, label, frames)`, the reference's first — against the
+/// reference's frames.
+fn tracks_of(
+    renders: &[(String, String, Vec<LinearImage>)],
+    crawl: Option<&Crawl>,
+) -> Result<Vec<Track>, LabError> {
+    let Some((_, _, reference)) = renders.first() else {
+        return Ok(Vec::new());
+    };
+    renders
+        .iter()
+        .map(|(spec, label, frames)| {
+            track(
+                spec.clone(),
+                label.clone(),
+                frames,
+                reference,
+                crawl.map(|c| (&c.spec, c.truth.as_slice())),
+            )
+            .map_err(|e| LabError::Invalid(e.to_string()))
+        })
+        .collect()
+}
+
 /// Renders `screens` (one per frame, at `times`) with the reference and every method, and
 /// computes each method's track.
 pub fn animate_screens(
@@ -210,20 +264,11 @@ pub fn animate_screens(
         ));
     };
     let filter = options.filter;
-    let crawl = crawl_spec(first, filter);
-    let truth: Vec<f64> = screens
-        .iter()
-        .map(|s| s.polygons.first().map_or(f64::NAN, |p| p.bounds().0.y))
-        .collect();
     let reference = reference_method(options.reference_samples);
-    let methods: Vec<&Method> = std::iter::once(&reference)
-        .chain(&options.methods)
-        .collect();
-    let mut frames = Vec::new();
-    let mut tracks = Vec::new();
-    for m in methods {
+    let mut renders = Vec::new();
+    for m in std::iter::once(&reference).chain(&options.methods) {
         let mut label = String::new();
-        let f: Vec<LinearImage> = screens
+        let frames: Vec<LinearImage> = screens
             .iter()
             .map(|s| {
                 let r = m.render(s, filter)?;
@@ -231,40 +276,229 @@ pub fn animate_screens(
                 Ok(r.image)
             })
             .collect::<Result<_, LabError>>()?;
-        let reference_frames = frames.first().unwrap_or(&f);
-        let t = track(
-            m.spec(),
-            label,
-            &f,
-            reference_frames,
-            crawl.as_ref().map(|c| (c, truth.as_slice())),
-        )
-        .map_err(|e| LabError::Invalid(e.to_string()))?;
-        tracks.push(t);
-        frames.push(f);
+        renders.push((m.spec(), label, frames));
     }
+    let tracks = tracks_of(&renders, crawl_of(screens, filter).as_ref())?;
     Ok(Animation {
         scene: scene.to_string(),
         width: first.width,
         height: first.height,
         filter: filter.name().to_string(),
         times: times.to_vec(),
+        shard: Shard::WHOLE,
         tracks,
-        frames,
+        frames: renders.into_iter().map(|(_, _, f)| f).collect(),
     })
 }
 
-/// Loads `source` at each frame's time and animates it.
-pub fn animate(source: &SceneSource, options: &AnimateOptions) -> Result<Animation, LabError> {
-    let n = options.frames.max(2);
-    let times: Vec<f64> = (0..n).map(|k| k as f64 * options.step).collect();
-    let mut screens = Vec::with_capacity(n);
-    for &t in &times {
+/// The frames' times of `options`.
+fn frame_times(options: &AnimateOptions) -> Vec<f64> {
+    (0..options.frames.max(2))
+        .map(|k| k as f64 * options.step)
+        .collect()
+}
+
+/// Loads `source` at each of `times` and projects it.
+fn load_screens(
+    source: &SceneSource,
+    options: &AnimateOptions,
+    times: &[f64],
+) -> Result<Vec<ScreenScene>, LabError> {
+    let mut screens = Vec::with_capacity(times.len());
+    for &t in times {
         let scene = source.load(options.size, t, &LoadOptions::DEFAULT)?;
         crate::raster::check_image_size(scene.width, scene.height)?;
         screens.push(project(&scene, scene.width, scene.height));
     }
+    Ok(screens)
+}
+
+/// Loads `source` at each frame's time and animates it in memory.
+pub fn animate(source: &SceneSource, options: &AnimateOptions) -> Result<Animation, LabError> {
+    let times = frame_times(options);
+    let screens = load_screens(source, options, &times)?;
     animate_screens(&source.name(), &screens, &times, options)
+}
+
+/// What an animation measures, as its manifest records it: two shards merge only when their
+/// grids are equal (the crawl set-up and true edges included, computed by each shard).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AnimateGrid {
+    pub scene: String,
+    pub filter: String,
+    /// The reference's spec (its frames are measurements like the methods').
+    pub reference: String,
+    /// Canonical method specs, in order.
+    pub methods: Vec<String>,
+    /// Frame times.
+    pub times: Vec<f64>,
+    pub width: u32,
+    pub height: u32,
+    pub crawl: Option<Crawl>,
+}
+
+impl AnimateGrid {
+    /// The reference's spec, then the methods'.
+    pub fn specs(&self) -> impl Iterator<Item = &String> {
+        std::iter::once(&self.reference).chain(&self.methods)
+    }
+
+    /// Every frame of every spec, in order: spec (the reference first), then frame.
+    pub fn keys(&self) -> Vec<UnitKey> {
+        self.specs()
+            .flat_map(|spec| {
+                (0..self.times.len())
+                    .map(move |k| UnitKey::new(&self.scene, &self.filter, spec).at_frame(k))
+            })
+            .collect()
+    }
+}
+
+/// One rendered frame of one method, as `rows.jsonl` keeps it; the image is in `frames/`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrameRow {
+    pub scene: String,
+    pub filter: String,
+    pub spec: String,
+    pub frame: usize,
+    #[serde(with = "super::json_float")]
+    pub t: f64,
+    /// The method's own label (`RenderStats::method`).
+    pub label: String,
+    /// Wall time of the render, seconds.
+    #[serde(with = "super::json_float")]
+    pub time_s: f64,
+    /// The frame's file, relative to the folder (linear `f32` EXR).
+    pub image: String,
+    /// FNV-1a of the image's bits ([`image_hash`]), checked when it is read back.
+    pub image_hash: String,
+    pub host: String,
+    pub threads: usize,
+}
+
+impl FrameRow {
+    pub fn key(&self) -> UnitKey {
+        UnitKey::new(&self.scene, &self.filter, &self.spec).at_frame(self.frame)
+    }
+}
+
+/// The file of frame `k` of `spec`, relative to the output folder.
+fn frame_file(spec: &str, k: usize) -> String {
+    format!("frames/{}/{k:04}.exr", file_stem(spec))
+}
+
+/// The summary file written last: a folder that has it was written whole.
+pub const SUMMARY: &str = "temporal.json";
+
+/// Renders shard `control.shard` of the animation into `dir` (DESIGN §11): `manifest.json`
+/// first, then each frame of each method as it finishes, its image under `frames/` and its
+/// row appended to `rows.jsonl`, then the tracks, GIFs and charts of every method whose
+/// frames and the reference's are all in the folder. With `control.resume`, frames already
+/// there are kept.
+pub fn animate_in(
+    dir: &Path,
+    source: &SceneSource,
+    options: &AnimateOptions,
+    control: RunControl,
+    progress: &ProgressBar,
+) -> Result<RunOutcome<Animation>, LabError> {
+    let times = frame_times(options);
+    let screens = load_screens(source, options, &times)?;
+    let first = &screens[0];
+    let reference = reference_method(options.reference_samples);
+    let grid = AnimateGrid {
+        scene: source.name(),
+        filter: options.filter.name().to_string(),
+        reference: reference.spec(),
+        methods: options.methods.iter().map(Method::spec).collect(),
+        times: times.clone(),
+        width: first.width,
+        height: first.height,
+        crawl: crawl_of(&screens, options.filter),
+    };
+    let manifest = Manifest::new(RunKind::Animate, control.shard, &grid)?;
+    let (mut journal, mut rows) = open_run::<FrameRow>(dir, &manifest, control.resume)?;
+    let done: HashSet<UnitKey> = rows.iter().map(FrameRow::key).collect();
+    let todo: Vec<UnitKey> = grid
+        .keys()
+        .into_iter()
+        .filter(|k| control.shard.owns(k) && !done.contains(k))
+        .collect();
+    if todo.is_empty() && control.resume && dir.join(SUMMARY).exists() {
+        return Ok(RunOutcome::NothingToDo { rows: rows.len() });
+    }
+    progress.set_length(todo.len() as u64);
+    let methods: Vec<&Method> = std::iter::once(&reference)
+        .chain(&options.methods)
+        .collect();
+    for key in &todo {
+        let (Some(m), Some(k)) = (methods.iter().find(|m| m.spec() == key.spec), key.frame) else {
+            continue;
+        };
+        progress.set_message(format!("{} frame {k}", super::short_spec(&key.spec)));
+        let start = Instant::now();
+        let r = m.render(&screens[k], options.filter)?;
+        let time_s = start.elapsed().as_secs_f64();
+        let image = frame_file(&key.spec, k);
+        let path = dir.join(&image);
+        create_dir(path.parent().unwrap_or(dir))?;
+        write_image(&r.image, &path)?;
+        let row = FrameRow {
+            scene: grid.scene.clone(),
+            filter: grid.filter.clone(),
+            spec: key.spec.clone(),
+            frame: k,
+            t: times[k],
+            label: r.stats.method.clone(),
+            time_s,
+            image,
+            image_hash: image_hash(&r.image),
+            host: host_name().to_string(),
+            threads: thread_count(),
+        };
+        journal.append(&row)?;
+        rows.push(row);
+        progress.inc(1);
+    }
+    let animation = Animation::from_rows(&grid, control.shard, &rows, dir)?;
+    let written = animation.write(dir)?;
+    Ok(RunOutcome::Ran {
+        measured: todo.len(),
+        result: Box::new(animation),
+        written,
+    })
+}
+
+/// Joins the shard folders of one animation into `out` (see [`super::merge`]): the frames
+/// are copied, and the tracks, GIFs and charts drawn from all of them.
+pub(crate) fn merge(shards: &[(PathBuf, Manifest)], out: &Path) -> Result<MergeReport, LabError> {
+    let grid: AnimateGrid = shard_grid(shards)?;
+    let journals: Vec<ShardDir<FrameRow>> = read_journals(shards, ROWS)?;
+    let dirs: Vec<(UnitKey, PathBuf)> = journals
+        .iter()
+        .flat_map(|s| s.rows.iter().map(|r| (r.key(), s.dir.clone())))
+        .collect();
+    let rows = join_rows(journals, &grid.keys(), FrameRow::key, "prefilter animate")?;
+    let mut written = write_merged(shards, out, &rows)?;
+    for row in &rows {
+        let from = dirs
+            .iter()
+            .find(|(k, _)| *k == row.key())
+            .map(|(_, d)| d.join(&row.image))
+            .expect("every row came from a shard folder");
+        let to = out.join(&row.image);
+        create_dir(to.parent().unwrap_or(out))?;
+        std::fs::copy(&from, &to).map_err(LabError::io(&from))?;
+    }
+    let animation = Animation::from_rows(&grid, Shard::WHOLE, &rows, out)?;
+    written.extend(animation.write(out)?);
+    Ok(MergeReport::new(
+        RunKind::Animate,
+        shards.len() as u32,
+        rows.len(),
+        rows.iter().map(|r| r.host.as_str()),
+        written,
+    ))
 }
 
 /// Reads one figure of a track (for the charts).
@@ -339,9 +573,60 @@ pub fn write_gif(frames: &[LinearImage], path: &Path) -> Result<(), LabError> {
 }
 
 impl Animation {
+    /// The animation of the frames `rows` lists (their images read from `dir` and checked
+    /// against their hashes): a track for every spec whose frames are all there, when the
+    /// reference's are too.
+    pub fn from_rows(
+        grid: &AnimateGrid,
+        shard: Shard,
+        rows: &[FrameRow],
+        dir: &Path,
+    ) -> Result<Self, LabError> {
+        let n = grid.times.len();
+        let mut renders = Vec::new();
+        for spec in grid.specs() {
+            let mut of: Vec<&FrameRow> = rows.iter().filter(|r| &r.spec == spec).collect();
+            of.sort_by_key(|r| r.frame);
+            of.dedup_by_key(|r| r.frame);
+            if of.len() != n || of.iter().enumerate().any(|(k, r)| r.frame != k) {
+                if renders.is_empty() {
+                    // No reference, no track.
+                    break;
+                }
+                continue;
+            }
+            let mut frames = Vec::with_capacity(n);
+            for r in &of {
+                let path = dir.join(&r.image);
+                let image = read_image(&path)?;
+                let hash = image_hash(&image);
+                if hash != r.image_hash {
+                    return Err(LabError::Invalid(format!(
+                        "{}: the image is not the one rendered (hash {hash}, its row says {})",
+                        path.display(),
+                        r.image_hash
+                    )));
+                }
+                frames.push(image);
+            }
+            renders.push((spec.clone(), of[0].label.clone(), frames));
+        }
+        let tracks = tracks_of(&renders, grid.crawl.as_ref())?;
+        Ok(Animation {
+            scene: grid.scene.clone(),
+            width: grid.width,
+            height: grid.height,
+            filter: grid.filter.clone(),
+            times: grid.times.clone(),
+            shard,
+            tracks,
+            frames: renders.into_iter().map(|(_, _, f)| f).collect(),
+        })
+    }
+
     /// Writes one GIF per method (named after its short spec, the method beside the
-    /// reference), `temporal.csv`, `temporal.json` and the charts `error`, `flicker`,
-    /// `flicker-vs-reference`, `temporal-error` and (where defined) `crawl`, PNG and SVG;
+    /// reference), `temporal.csv`, the charts `error`, `flicker`, `flicker-vs-reference`,
+    /// `temporal-error` and (where defined) `crawl`, PNG and SVG, and last `temporal.json`;
     /// returns the paths written.
     pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>, LabError> {
         create_dir(dir)?;
@@ -360,9 +645,24 @@ impl Animation {
         let csv_path = dir.join("temporal.csv");
         write_text(&csv_path, &self.csv())?;
         written.push(csv_path);
-        let json = dir.join("temporal.json");
-        write_text(&json, &serde_json::to_string_pretty(self)?)?;
-        written.push(json);
+        if !self.shard.is_whole() {
+            let readme = dir.join("README.md");
+            write_text(
+                &readme,
+                &format!(
+                    "# Animation of {}, shard {}\n\nThis folder holds shard {} of the \
+                     animation's frames (`frames/`, listed in `rows.jsonl`) and the tracks of \
+                     the {} method(s) whose frames, and the reference's, are all here. Join \
+                     the shards' folders with `prefilter merge DIR... -o OUT` for every \
+                     track, GIF and chart.\n",
+                    self.scene,
+                    self.shard,
+                    self.shard,
+                    self.tracks.len().saturating_sub(1)
+                ),
+            )?;
+            written.push(readme);
+        }
         let charts: [(&str, &str, Figure, usize); 5] = [
             (
                 "error",
@@ -402,6 +702,7 @@ impl Animation {
                 .filter_map(|t| {
                     get(t).map(|v| Series {
                         name: super::short_spec(&t.spec),
+                        family: super::spec_family(&t.spec),
                         points: v
                             .iter()
                             .enumerate()
@@ -427,6 +728,10 @@ impl Animation {
             };
             written.extend(chart.write(&dir.join(name))?);
         }
+        // Last: a folder with its summary JSON was written whole.
+        let json = dir.join(SUMMARY);
+        write_text(&json, &serde_json::to_string_pretty(self)?)?;
+        written.push(json);
         Ok(written)
     }
 

@@ -1,9 +1,11 @@
 //! `compare`: one scene rendered with several methods and the reference, measured, tabled and
 //! laid out as a contact sheet in the spirit of Crow's Fig. 14 ("three images each from the
 //! filtering tiler, the conventional tiler and a doubled-resolution tiler displayed
-//! together"): the images side by side, labelled, an enlarged crop of the region where the
-//! reference has the most gradient energy (where aliasing shows), and an error heat map under
-//! each.
+//! together"): the images side by side, labelled, an enlarged crop of the region the scene is
+//! about ([`interest_crop`]: where edges lie over other surfaces, where the hidden-surface
+//! cases of the paper happen, else where the reference has the most gradient energy), and an
+//! error heat map under each. The table fits in 100 columns; the methods' own long labels are
+//! in the CSV.
 //!
 //! `point` is always timed, listed or not, because every time is also given relative to it;
 //! when it is not listed its time appears only as the baseline in the table's footer.
@@ -13,8 +15,11 @@ use std::time::Duration;
 
 use serde::Serialize;
 
+use glam::DVec2;
+
 use crate::filter::Filter;
 use crate::geometry::ScreenScene;
+use crate::geometry::clip::signed_area;
 use crate::imaging::LinearImage;
 use crate::imaging::encode::write_image;
 use crate::imaging::sheet::{Crop, SheetOptions, contact_sheet};
@@ -50,7 +55,7 @@ pub struct Comparison {
     pub point_median_s: f64,
     /// The methods' rows in the order asked for, then the reference's.
     pub rows: Vec<Measurement>,
-    /// The enlarged region: where the reference has the most gradient energy.
+    /// The enlarged region ([`interest_crop`]).
     #[serde(skip)]
     pub crop: Option<Crop>,
     /// One image per row.
@@ -135,63 +140,175 @@ pub fn compare(
         point_listed,
         point_median_s,
         rows,
-        crop: gradient_crop(&ref_image, side),
+        crop: interest_crop(&ref_image, screen, side),
         images,
     })
 }
 
-/// The `side × side` window (clipped to the image) of `image` with the largest gradient
-/// energy `Σ (ΔₓL)² + (Δ_yL)²` of the luminance `L`, forward differences; the first in scan
-/// order on ties. `None` for an empty or malformed image.
-pub fn gradient_crop(image: &LinearImage, side: u32) -> Option<Crop> {
-    if !image.is_well_formed() || image.width == 0 || image.height == 0 || side == 0 {
+/// Weight of the gradient energy of a pixel that is not [layered](layered_pixels), against
+/// 1 for one that is.
+const UNLAYERED_WEIGHT: f64 = 1.0 / 16.0;
+
+/// The `side × side` window (clipped to the image) the scene is about: the most gradient
+/// energy `Σ (ΔₓL)² + (Δ_yL)²` of the reference's luminance `L` (forward differences), a
+/// pixel counted fully where it is [layered](layered_pixels) — an edge of one polygon over
+/// another, or where polygons meet — and at [`UNLAYERED_WEIGHT`] elsewhere (fully
+/// everywhere when no pixel is layered); the first in scan order on ties. `None` for an
+/// empty or malformed image, or a scene of another size.
+pub fn interest_crop(image: &LinearImage, screen: &ScreenScene, side: u32) -> Option<Crop> {
+    if !image.is_well_formed()
+        || image.width == 0
+        || image.height == 0
+        || side == 0
+        || (screen.width, screen.height) != (image.width, image.height)
+    {
         return None;
     }
     let (w, h) = (image.width as usize, image.height as usize);
-    let (cw, ch) = (
-        side.min(image.width) as usize,
-        side.min(image.height) as usize,
-    );
+    let layered = layered_pixels(screen);
+    let any = layered.iter().any(|&l| l);
     let lum: Vec<f64> = image.pixels.iter().map(|&c| luminance(c)).collect();
-    // Summed-area table of the gradient energy, (w + 1) × (h + 1).
+    let energy: Vec<f64> = (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            let l = lum[i];
+            let dx = if x + 1 < w { lum[i + 1] - l } else { 0.0 };
+            let dy = if y + 1 < h { lum[i + w] - l } else { 0.0 };
+            let weight = if !any || layered[i] {
+                1.0
+            } else {
+                UNLAYERED_WEIGHT
+            };
+            weight * (dx * dx + dy * dy)
+        })
+        .collect();
+    Some(best_window(&energy, w, h, side))
+}
+
+/// The `side × side` window (clipped) of a `w × h` map with the largest sum, by a
+/// summed-area table; the first in scan order on ties.
+fn best_window(map: &[f64], w: usize, h: usize, side: u32) -> Crop {
+    let (cw, ch) = ((side as usize).min(w), (side as usize).min(h));
     let mut sat = vec![0.0f64; (w + 1) * (h + 1)];
     for y in 0..h {
         let mut row = 0.0;
         for x in 0..w {
-            let l = lum[y * w + x];
-            let dx = if x + 1 < w {
-                lum[y * w + x + 1] - l
-            } else {
-                0.0
-            };
-            let dy = if y + 1 < h {
-                lum[(y + 1) * w + x] - l
-            } else {
-                0.0
-            };
-            row += dx * dx + dy * dy;
+            row += map[y * w + x];
             sat[(y + 1) * (w + 1) + x + 1] = sat[y * (w + 1) + x + 1] + row;
         }
     }
-    let window = |x: usize, y: usize| {
-        let at = |xx: usize, yy: usize| sat[yy * (w + 1) + xx];
-        at(x + cw, y + ch) - at(x, y + ch) - at(x + cw, y) + at(x, y)
-    };
+    let at = |x: usize, y: usize| sat[y * (w + 1) + x];
     let mut best = (f64::NEG_INFINITY, 0, 0);
     for y in 0..=h - ch {
         for x in 0..=w - cw {
-            let e = window(x, y);
+            let e = at(x + cw, y + ch) - at(x, y + ch) - at(x + cw, y) + at(x, y);
             if e > best.0 {
                 best = (e, x, y);
             }
         }
     }
-    Some(Crop {
+    Crop {
         x: best.1 as u32,
         y: best.2 as u32,
         width: cw as u32,
         height: ch as u32,
-    })
+    }
+}
+
+/// Per pixel (row-major), whether its square meets two or more polygons and the edge of at
+/// least one of them: where an edge lies over another surface or polygons meet. A convex
+/// polygon meets the square unless the square lies outside one of its edges (or outside its
+/// bounds), and covers it when all four corners are inside every edge.
+pub fn layered_pixels(screen: &ScreenScene) -> Vec<bool> {
+    let (w, h) = (screen.width as usize, screen.height as usize);
+    let mut meets = vec![0u8; w * h];
+    let mut edge = vec![false; w * h];
+    for poly in &screen.polygons {
+        let pts: Vec<DVec2> = poly.points().collect();
+        if pts.len() < 3 || pts.iter().any(|p| !p.is_finite()) {
+            continue;
+        }
+        let sign = signed_area(&pts).signum();
+        let (lo, hi) = poly.bounds();
+        let x0 = lo.x.floor().max(0.0) as usize;
+        let y0 = lo.y.floor().max(0.0) as usize;
+        let x1 = (hi.x.ceil().max(0.0) as usize).min(w);
+        let y1 = (hi.y.ceil().max(0.0) as usize).min(h);
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let corners = [
+                    DVec2::new(x as f64, y as f64),
+                    DVec2::new(x as f64 + 1.0, y as f64),
+                    DVec2::new(x as f64, y as f64 + 1.0),
+                    DVec2::new(x as f64 + 1.0, y as f64 + 1.0),
+                ];
+                let mut covers = true;
+                let mut outside = false;
+                for (k, &a) in pts.iter().enumerate() {
+                    let b = pts[(k + 1) % pts.len()];
+                    let side = |p: DVec2| sign * (b - a).perp_dot(p - a);
+                    let inside = corners.iter().filter(|&&c| side(c) >= 0.0).count();
+                    if inside == 0 {
+                        outside = true;
+                        break;
+                    }
+                    covers &= inside == 4;
+                }
+                if outside {
+                    continue;
+                }
+                let i = y * w + x;
+                meets[i] = meets[i].saturating_add(1);
+                edge[i] |= !covers;
+            }
+        }
+    }
+    meets
+        .iter()
+        .zip(&edge)
+        .map(|(&m, &e)| m >= 2 && e)
+        .collect()
+}
+
+/// The files [`Comparison::write`] wrote, and what it could not.
+#[derive(Clone, Debug, Default)]
+pub struct Written {
+    pub files: Vec<PathBuf>,
+    pub warnings: Vec<String>,
+}
+
+/// The widest line of [`Comparison::table`], characters.
+pub const TABLE_WIDTH: usize = 100;
+
+/// `text` broken at spaces into lines of at most `width` characters (a longer word keeps a
+/// line of its own), each ending in a line break.
+fn wrap(text: &str, width: usize) -> String {
+    let mut out = String::new();
+    let mut line = String::new();
+    for word in text.split(' ') {
+        if !line.is_empty() && line.chars().count() + 1 + word.chars().count() > width {
+            out.push_str(&line);
+            out.push('\n');
+            line.clear();
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(word);
+    }
+    out.push_str(&line);
+    out.push('\n');
+    out
+}
+
+/// `text` cut to `max` characters, the last one `…`, when it is longer.
+fn ellipsize(text: &str, max: usize) -> String {
+    if text.chars().count() <= max {
+        return text.to_string();
+    }
+    let mut s: String = text.chars().take(max.saturating_sub(1)).collect();
+    s.push('…');
+    s
 }
 
 /// The label of a row on the sheet: the spec, or `reference` for the reference.
@@ -204,27 +321,26 @@ fn sheet_label(m: &Measurement) -> String {
 }
 
 impl Comparison {
-    /// The table `compare` prints: one line per method and the reference, then the
-    /// baseline.
+    /// The table `compare` prints, at most [`TABLE_WIDTH`] columns wide: one line per
+    /// method and the reference (method names shortened with `…` where they would not fit;
+    /// the CSV has them whole, and the methods' own labels), then how the times were taken.
     pub fn table(&self) -> String {
         let header = [
             "method",
-            "label",
             "time ms",
-            "vs point",
+            "× point",
             "B/px",
             "RMSE",
             "max",
             "edge RMSE",
             "energy",
         ];
-        let rows: Vec<Vec<String>> = self
+        let mut rows: Vec<Vec<String>> = self
             .rows
             .iter()
             .map(|m| {
                 vec![
                     m.name.clone(),
-                    m.label.clone(),
                     sig3(m.time_median_s * 1e3),
                     format!("{}x", sig3(m.time_vs_point)),
                     sig3(m.bytes_per_pixel),
@@ -235,27 +351,47 @@ impl Comparison {
                 ]
             })
             .collect();
+        // The widest the method column can be for the table to fit.
+        let others: usize = (1..header.len())
+            .map(|c| {
+                rows.iter()
+                    .map(|r| r[c].chars().count())
+                    .chain([header[c].chars().count()])
+                    .max()
+                    .unwrap_or(0)
+                    + 2
+            })
+            .sum();
+        let room = TABLE_WIDTH.saturating_sub(others).max(8);
+        for r in &mut rows {
+            r[0] = ellipsize(&r[0], room);
+        }
         let mut out = format!(
             "{} {}x{}, filter {}; errors against the reference (last row), linear light\n",
             self.scene, self.width, self.height, self.filter
         );
         out.push_str(&text_table(&header, &rows));
-        out.push_str(&format!(
-            "time: median of {} render(s); 'vs point' relative to point's {} ms{}\n",
-            self.rows.first().map_or(0, |m| m.repeats),
+        let rounds = self.rows.first().map_or(0, |m| m.repeats);
+        let footer = format!(
+            "time ms: median of {rounds} interleaved round(s), every method once a round. \
+             × point: the median over the rounds of each round's time ÷ point's in that round \
+             (point's median {} ms{}); the reference, rendered once outside the rounds: its \
+             time ÷ point's median. Method labels in full: compare.csv.",
             sig3(self.point_median_s * 1e3),
             if self.point_listed {
                 ""
             } else {
-                " (point timed as the baseline, not listed)"
+                ", timed as the baseline, not listed"
             }
-        ));
+        );
+        out.push_str(&wrap(&footer, TABLE_WIDTH));
         out
     }
 
     /// Writes `compare.csv`, `compare.json`, one PNG per row (named after its spec) and
-    /// `sheet.png` into `dir`; returns the paths written.
-    pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>, LabError> {
+    /// `sheet.png` into `dir`. A contact sheet that cannot be made is a warning, not an
+    /// error: the figures and images are written either way.
+    pub fn write(&self, dir: &Path) -> Result<Written, LabError> {
         create_dir(dir)?;
         let mut written = Vec::new();
         let csv = dir.join("compare.csv");
@@ -272,10 +408,20 @@ impl Comparison {
             write_image(img, &path)?;
             written.push(path);
         }
-        let sheet = dir.join("sheet.png");
-        write_image(&self.sheet()?, &sheet)?;
-        written.push(sheet);
-        Ok(written)
+        let mut warnings = Vec::new();
+        match self.sheet() {
+            Ok(image) => {
+                let sheet = dir.join("sheet.png");
+                write_image(&image, &sheet)?;
+                written.push(sheet);
+            }
+            Err(LabError::Sheet(e)) => warnings.push(format!("no contact sheet: {e}")),
+            Err(e) => return Err(e),
+        }
+        Ok(Written {
+            files: written,
+            warnings,
+        })
     }
 
     /// The contact sheet: the reference first, then the methods.
@@ -295,14 +441,16 @@ impl Comparison {
 }
 
 /// Sheet options for images like `reference`: the crop zoomed to about the image's width
-/// (2× to 8×), text doubled for images 256 px wide or more.
+/// (2× to 8×, at most 512 px), text doubled for images 512 px wide or more.
 pub fn sheet_options(reference: &LinearImage, crop: Option<Crop>) -> SheetOptions<'_> {
-    let zoom = crop.map_or(4, |c| (reference.width / c.width.max(1)).clamp(2, 8));
+    let zoom = crop.map_or(4, |c| {
+        (reference.width.min(512) / c.width.max(1)).clamp(2, 8)
+    });
     SheetOptions {
         reference: Some(reference),
         crop,
         zoom,
-        text_scale: if reference.width >= 256 { 2 } else { 1 },
+        text_scale: if reference.width >= 512 { 2 } else { 1 },
         ..SheetOptions::default()
     }
 }
@@ -314,8 +462,8 @@ mod tests {
 
     #[test]
     fn crop_finds_the_only_edge() {
-        // A vertical step at x = 20 of a 32 × 16 image: the 8 × 8 window with the most
-        // gradient energy straddles it (forward difference at x = 19).
+        // A vertical step at x = 20 of a 32 × 16 image, one polygon: the 8 × 8 window with
+        // the most gradient energy straddles it (forward difference at x = 19).
         let img = LinearImage {
             width: 32,
             height: 16,
@@ -323,12 +471,105 @@ mod tests {
                 .map(|i| if i % 32 < 20 { Vec3::ZERO } else { Vec3::ONE })
                 .collect(),
         };
-        let c = gradient_crop(&img, 8).unwrap();
+        let mut screen = ScreenScene::new(32, 16, Vec3::ZERO);
+        screen.push_flat(
+            &crate::geometry::clip::rect(20.0, -1.0, 40.0, 20.0),
+            0.5,
+            Vec3::ONE,
+        );
+        let c = interest_crop(&img, &screen, 8).unwrap();
         assert!(c.x <= 19 && 19 < c.x + 8, "{c:?}");
         assert_eq!((c.width, c.height), (8, 8));
         // Larger than the image: clipped.
-        let c = gradient_crop(&img, 64).unwrap();
+        let c = interest_crop(&img, &screen, 64).unwrap();
         assert_eq!((c.x, c.y, c.width, c.height), (0, 0, 32, 16));
-        assert!(gradient_crop(&LinearImage::black(0, 0), 4).is_none());
+        assert!(interest_crop(&LinearImage::black(0, 0), &screen, 4).is_none());
+        assert!(interest_crop(&LinearImage::black(8, 8), &screen, 4).is_none());
+    }
+
+    #[test]
+    fn layered_pixels_are_where_an_edge_lies_over_another_polygon() {
+        let mut screen = ScreenScene::new(16, 8, Vec3::ZERO);
+        let rect = crate::geometry::clip::rect;
+        screen.push_flat(&rect(0.0, 0.0, 16.0, 8.0), 0.9, Vec3::splat(0.2));
+        screen.push_flat(&rect(4.5, 2.0, 8.0, 6.0), 0.1, Vec3::ONE);
+        let layered = layered_pixels(&screen);
+        let at = |x: usize, y: usize| layered[y * 16 + x];
+        assert!(
+            at(4, 3),
+            "the left edge at x = 4.5 over the background polygon"
+        );
+        assert!(!at(5, 3), "inside the front rectangle: covered, no edge");
+        assert!(!at(12, 3), "the background polygon alone");
+        // The top edge at y = 2 runs along pixel boundaries: the pixels below it are covered,
+        // those above do not meet the rectangle.
+        assert!(!at(7, 2) && !at(7, 1));
+        assert!(at(7, 5) == at(7, 4) && !at(7, 4));
+        assert!(at(8, 3) == at(7, 3));
+    }
+
+    #[test]
+    fn the_table_fits_in_100_columns_and_long_names_are_cut() {
+        let long =
+            "records/k=16/mask=1024/depth=center/coverage=table:1024:16/tagging=off/resolve=masks";
+        assert!(long.len() > 80);
+        assert_eq!(ellipsize("point", 8), "point");
+        assert_eq!(ellipsize("abcdefghij", 5), "abcd…");
+        assert_eq!(wrap("aa bb cc", 5), "aa bb\ncc\n");
+        let m = Measurement {
+            scene: "s".into(),
+            filter: "box".into(),
+            width: 8,
+            height: 8,
+            spec: long.into(),
+            name: long.into(),
+            family: "records".into(),
+            label: "x".repeat(90),
+            repeats: 3,
+            time_median_s: 0.123456,
+            time_min_s: 0.1,
+            time_max_s: 0.2,
+            time_vs_point: 12.5,
+            bytes_per_pixel: 123.4,
+            samples: 1,
+            fragments: 1,
+            overflows: 0,
+            rmse: 1.234e-5,
+            psnr_db: 98.0,
+            max_abs: 0.5,
+            edge_rmse: 3.2e-4,
+            edge_max_abs: 0.5,
+            energy_relative: -1.5e-3,
+            ssim: 0.99,
+            seam: None,
+            notes: Vec::new(),
+            host: "h".into(),
+            threads: 2,
+        };
+        let c = Comparison {
+            scene: "mesh-field".into(),
+            filter: "box".into(),
+            width: 8,
+            height: 8,
+            point_listed: false,
+            point_median_s: 0.01,
+            rows: vec![m.clone(), m],
+            crop: None,
+            images: Vec::new(),
+        };
+        let table = c.table();
+        for line in table.lines() {
+            assert!(
+                line.chars().count() <= TABLE_WIDTH,
+                "{} wide: {line}",
+                line.chars().count()
+            );
+        }
+        assert!(
+            table.contains("records/k=16/") && table.contains('…'),
+            "{table}"
+        );
+        assert!(table.contains("median over the"), "{table}");
+        assert!(!table.contains(&"x".repeat(90)), "labels go to the CSV");
     }
 }

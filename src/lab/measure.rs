@@ -6,7 +6,7 @@
 use std::time::{Duration, Instant};
 
 use glam::DVec2;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::filter::Filter;
 use crate::geometry::ScreenScene;
@@ -18,7 +18,7 @@ use crate::scene::Rgb;
 use super::LabError;
 
 /// Every figure of one method on one scene with one filter.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Measurement {
     pub scene: String,
     pub filter: String,
@@ -35,36 +35,52 @@ pub struct Measurement {
     /// Timed renders.
     pub repeats: usize,
     /// Median wall time of a render, seconds.
+    #[serde(with = "super::json_float")]
     pub time_median_s: f64,
     /// Fastest render, seconds.
+    #[serde(with = "super::json_float")]
     pub time_min_s: f64,
     /// Slowest render, seconds.
+    #[serde(with = "super::json_float")]
     pub time_max_s: f64,
     /// `time_median_s` over `point`'s median on the same scene and filter.
+    #[serde(with = "super::json_float")]
     pub time_vs_point: f64,
     /// Working memory per pixel, measured by the method.
+    #[serde(with = "super::json_float")]
     pub bytes_per_pixel: f64,
     pub samples: u64,
     pub fragments: u64,
     pub overflows: u64,
     /// RMSE over every pixel and channel, linear light.
+    #[serde(with = "super::json_float")]
     pub rmse: f64,
     /// PSNR (peak 1), dB; `inf` when equal to the reference.
+    #[serde(with = "super::json_float")]
     pub psnr_db: f64,
     /// Largest channel error.
+    #[serde(with = "super::json_float")]
     pub max_abs: f64,
     /// RMSE over the reference's edge pixels.
+    #[serde(with = "super::json_float")]
     pub edge_rmse: f64,
     /// Largest channel error over the reference's edge pixels.
+    #[serde(with = "super::json_float")]
     pub edge_max_abs: f64,
     /// Total intensity against the reference's, relative.
+    #[serde(with = "super::json_float")]
     pub energy_relative: f64,
     /// Mean SSIM on luminance; NaN when the image is smaller than the SSIM window.
+    #[serde(with = "super::json_float")]
     pub ssim: f64,
     /// Seam deviation (max, mean) inside the tessellated plane; only for that scene.
     pub seam: Option<(f64, f64)>,
     /// The method's notes (e.g. how the reference computed its image).
     pub notes: Vec<String>,
+    /// The machine the method was timed on ([`super::manifest::host_name`]).
+    pub host: String,
+    /// Worker threads of the renders.
+    pub threads: usize,
 }
 
 /// Renders `method` `repeats` times (at least once), returning the last render and every
@@ -280,6 +296,8 @@ pub fn from_report(
         ssim: report.ssim.unwrap_or(f64::NAN),
         seam: report.seam.map(|x| (x.max, x.mean)),
         notes: s.notes.clone(),
+        host: super::manifest::host_name().to_string(),
+        threads: super::manifest::thread_count(),
     }
 }
 

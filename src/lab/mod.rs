@@ -19,15 +19,25 @@
 //!   fitted growth exponents.
 //! - [`pareto`]: the Pareto front of (cost, error) points.
 //! - [`chart`]: the plotters charts, with a bundled font.
+//!
+//! At scale (DESIGN §11), `sweep`, `animate` and `scaling` run a [`shard`] of their
+//! measurements, append each to a [`journal`] as it finishes (`rows.jsonl`, numbers kept
+//! exactly by [`json_float`]), describe the run in a [`manifest`], and [`merge`] joins the
+//! shards' folders.
 
 pub mod animate;
 pub mod chart;
 pub mod compare;
 pub mod continuity;
 pub mod gallery;
+pub mod journal;
+pub mod json_float;
+pub mod manifest;
 pub mod measure;
+pub mod merge;
 pub mod pareto;
 pub mod scaling;
+pub mod shard;
 pub mod sweep;
 pub mod table;
 
@@ -120,7 +130,11 @@ pub fn reference_method(samples: u32) -> Method {
 
 /// The family of a method: the name in its spec (`supersample/grid:4/...` → `supersample`).
 pub fn family(method: &Method) -> String {
-    let spec = method.spec();
+    spec_family(&method.spec())
+}
+
+/// The family of a spec: its name, the part before the first `/`.
+pub fn spec_family(spec: &str) -> String {
     spec.split('/').next().unwrap_or_default().to_string()
 }
 

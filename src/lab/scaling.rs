@@ -19,20 +19,26 @@
 //! method holds beyond a plain colour + depth z-buffer of the same size
 //! ([`plain_zbuffer_bytes`]), per tagged pixel ([`ScalingRow::bytes_above_zbuffer_per_tagged`]).
 
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 use indicatif::ProgressBar;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::filter::Filter;
 use crate::geometry::{ScreenScene, project};
 use crate::raster::point::plain_zbuffer_bytes;
-use crate::raster::{Method, Phase, check_image_size};
+use crate::raster::{Method, check_image_size};
 use crate::scene::Scene;
 use crate::scene::patterns::bench;
 
 use super::chart::{Chart, Series};
+use super::manifest::{
+    Manifest, ROWS, RunControl, RunKind, RunOutcome, host_name, open_run, thread_count,
+};
 use super::measure::{spread, time_renders};
+use super::merge::{MergeReport, join_rows, read_journals, shard_grid, write_merged};
+use super::shard::{Shard, UnitKey};
 use super::table::{csv, markdown_table, sig3, text_table};
 use super::{LabError, create_dir, family, short_spec, write_text};
 
@@ -79,7 +85,7 @@ pub fn scaling_scene(width: u32, height: u32, triangles: f64) -> Scene {
 }
 
 /// Which of the two studies a row belongs to.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Study {
     /// Fixed image size, triangle count varied.
@@ -179,8 +185,17 @@ impl ScalingOptions {
     }
 }
 
+/// The time of one phase of a render, seconds (`RenderStats::phases`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PhaseTime {
+    pub name: String,
+    /// Seconds.
+    #[serde(with = "super::json_float")]
+    pub time: f64,
+}
+
 /// One method on one scene of a study.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ScalingRow {
     pub study: Study,
     /// Canonical method spec.
@@ -190,37 +205,68 @@ pub struct ScalingRow {
     pub family: String,
     /// The method's own label (`RenderStats::method`).
     pub label: String,
+    /// The filter's name.
+    pub filter: String,
     pub width: u32,
     pub height: u32,
     pub pixels: u64,
     /// Triangles asked for.
+    #[serde(with = "super::json_float")]
     pub triangles_asked: f64,
     /// Triangles of the projected scene.
     pub triangles: u64,
     pub repeats: usize,
     /// Median wall time of a render, seconds.
+    #[serde(with = "super::json_float")]
     pub time_median_s: f64,
+    #[serde(with = "super::json_float")]
     pub time_min_s: f64,
+    #[serde(with = "super::json_float")]
     pub time_max_s: f64,
     /// Median time per pixel, nanoseconds.
+    #[serde(with = "super::json_float")]
     pub ns_per_pixel: f64,
     /// Working memory of the render, bytes (measured by the method).
     pub bytes: u64,
+    #[serde(with = "super::json_float")]
     pub bytes_per_pixel: f64,
     /// Tagged pixels (records; 0 for methods without tags).
     pub tagged_pixels: u64,
     /// `tagged_pixels / pixels`.
+    #[serde(with = "super::json_float")]
     pub tagged_fraction: f64,
     /// Bytes of a plain colour + depth z-buffer of the same size ([`plain_zbuffer_bytes`]).
     pub zbuffer_bytes: u64,
     /// Bytes of the record store alone (`RenderStats::record_bytes`; 0 for other methods).
     pub record_bytes: u64,
     /// `(bytes − zbuffer_bytes) / tagged_pixels`; `None` without tagged pixels.
+    #[serde(with = "super::json_float::option")]
     pub bytes_above_zbuffer_per_tagged: Option<f64>,
     pub fragments: u64,
     pub overflows: u64,
     /// Phase times of the last render.
-    pub phases: Vec<Phase>,
+    pub phases: Vec<PhaseTime>,
+    /// The machine the method was timed on.
+    pub host: String,
+    /// Worker threads of the renders.
+    pub threads: usize,
+}
+
+impl ScalingRow {
+    /// The row's measurement key ([`point_name`] as its scene).
+    pub fn key(&self) -> UnitKey {
+        UnitKey::new(
+            &point_name(self.study, self.width, self.height, self.triangles_asked),
+            &self.filter,
+            &self.spec,
+        )
+    }
+}
+
+/// The name of one scene of a study, the scene of its measurements' keys:
+/// `triangles:1920x1080:1000000`.
+pub fn point_name(study: Study, width: u32, height: u32, asked: f64) -> String {
+    format!("{}:{width}x{height}:{asked}", study.name())
 }
 
 /// A power law `y ≈ coefficient · x^exponent` fitted by least squares on `(ln x, ln y)`.
@@ -300,8 +346,12 @@ pub struct ScalingFit {
 pub struct ScalingResult {
     pub filter: String,
     pub repeats: usize,
-    /// Worker threads of the rayon pool the renders ran on.
-    pub threads: usize,
+    /// Worker threads of the renders (one value unless the shards differed).
+    pub threads: Vec<usize>,
+    /// The machines the rows were timed on; times are comparable only on one.
+    pub hosts: Vec<String>,
+    /// The slice of the study the rows are (1/1 for a whole or merged study).
+    pub shard: Shard,
     pub triangles_size: (u32, u32),
     pub density: f64,
     pub methods: Vec<String>,
@@ -309,9 +359,60 @@ pub struct ScalingResult {
     pub fits: Vec<ScalingFit>,
 }
 
-/// Runs the study, advancing `progress` by one per render set (see
+/// What a scaling study measures, as its manifest records it: two shards merge only when
+/// their grids are equal.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ScalingGrid {
+    /// Canonical method specs, in table order.
+    pub methods: Vec<String>,
+    pub filter: String,
+    /// The scenes of both studies: `(study, width, height, triangles asked)`.
+    pub points: Vec<(Study, u32, u32, f64)>,
+    pub triangles_size: (u32, u32),
+    pub density: f64,
+    pub repeats: usize,
+}
+
+impl ScalingGrid {
+    /// The grid of `options`.
+    pub fn of(options: &ScalingOptions) -> Self {
+        Self {
+            methods: options.methods.iter().map(Method::spec).collect(),
+            filter: options.filter.name().to_string(),
+            points: options.points(),
+            triangles_size: options.triangles_size,
+            density: options.density,
+            repeats: options.repeats.max(1),
+        }
+    }
+
+    /// Every measurement, in order: scene, then method.
+    pub fn keys(&self) -> Vec<UnitKey> {
+        self.points
+            .iter()
+            .flat_map(|&(study, w, h, asked)| {
+                let scene = point_name(study, w, h, asked);
+                self.methods
+                    .iter()
+                    .map(move |spec| UnitKey::new(&scene, &self.filter, spec))
+            })
+            .collect()
+    }
+}
+
+/// Runs the whole study in memory, advancing `progress` by one per render set (see
 /// [`ScalingOptions::render_count`]).
 pub fn run(options: &ScalingOptions, progress: &ProgressBar) -> Result<ScalingResult, LabError> {
+    let mut rows = Vec::new();
+    measure_pending(options, Shard::WHOLE, &HashSet::new(), progress, &mut |r| {
+        rows.push(r);
+        Ok(())
+    })?;
+    ScalingResult::from_rows(&ScalingGrid::of(options), Shard::WHOLE, rows)
+}
+
+/// Checks the options of a study.
+fn check(options: &ScalingOptions) -> Result<(), LabError> {
     if options.methods.is_empty() {
         return Err(LabError::Invalid("scaling: no methods".into()));
     }
@@ -321,12 +422,35 @@ pub fn run(options: &ScalingOptions, progress: &ProgressBar) -> Result<ScalingRe
             options.density
         )));
     }
-    let points = options.points();
-    for &(_, w, h, _) in &points {
+    for (_, w, h, _) in options.points() {
         check_image_size(w, h)?;
     }
+    Ok(())
+}
+
+/// Measures every measurement of `options` in `shard` not in `done`, scene by scene (a scene
+/// with nothing pending is not built), handing each row to `sink` as it finishes.
+pub fn measure_pending(
+    options: &ScalingOptions,
+    shard: Shard,
+    done: &HashSet<UnitKey>,
+    progress: &ProgressBar,
+    sink: &mut dyn FnMut(ScalingRow) -> Result<(), LabError>,
+) -> Result<(), LabError> {
+    check(options)?;
     let filter = options.filter;
     let repeats = options.repeats.max(1);
+    let wanted = |study, w, h, asked, m: &Method| {
+        let key = UnitKey::new(&point_name(study, w, h, asked), filter.name(), &m.spec());
+        shard.owns(&key) && !done.contains(&key)
+    };
+    let points = options.points();
+    if !points
+        .iter()
+        .any(|&(s, w, h, a)| options.methods.iter().any(|m| wanted(s, w, h, a, m)))
+    {
+        return Ok(());
+    }
     // One small untimed render first, so that no timed one pays for starting the threads.
     time_renders(
         &Method::Point,
@@ -334,36 +458,89 @@ pub fn run(options: &ScalingOptions, progress: &ProgressBar) -> Result<ScalingRe
         filter,
         1,
     )?;
-    let mut rows = Vec::new();
     for (study, w, h, asked) in points {
+        let methods: Vec<&Method> = options
+            .methods
+            .iter()
+            .filter(|m| wanted(study, w, h, asked, m))
+            .collect();
+        if methods.is_empty() {
+            continue;
+        }
         let where_ = format!("{} {w}x{h} {} triangles", study.name(), sig3(asked));
         progress.set_message(format!("{where_}: building"));
         let screen = project(&scaling_scene(w, h, asked), w, h);
-        let first = rows.len();
-        for m in &options.methods {
+        for m in methods {
             progress.set_message(format!("{where_}: {}", short_spec(&m.spec())));
-            rows.push(row(study, m, &screen, filter, asked, repeats)?);
+            sink(row(study, m, &screen, filter, asked, repeats)?)?;
             progress.inc(1);
         }
-        let zbuffer_bytes = plain_zbuffer_bytes(screen.pixel_count()) as u64;
-        for r in &mut rows[first..] {
-            r.zbuffer_bytes = zbuffer_bytes;
-            r.bytes_above_zbuffer_per_tagged = (r.tagged_pixels > 0)
-                .then(|| (r.bytes as f64 - zbuffer_bytes as f64) / r.tagged_pixels as f64);
-        }
     }
-    let methods: Vec<String> = options.methods.iter().map(Method::spec).collect();
-    let fits = fits(&rows, &methods);
-    Ok(ScalingResult {
-        filter: filter.name().to_string(),
-        repeats,
-        threads: rayon::current_num_threads(),
-        triangles_size: options.triangles_size,
-        density: options.density,
-        methods,
-        rows,
-        fits,
+    Ok(())
+}
+
+/// The summary file written last: a folder that has it was written whole.
+pub const SUMMARY: &str = "scaling.json";
+
+/// Runs shard `control.shard` of the study into `dir` (DESIGN §11): `manifest.json` first,
+/// then each row appended to `rows.jsonl` as it finishes, then the summary files and the
+/// fits drawn from all the rows. With `control.resume`, rows already there are kept.
+pub fn run_in(
+    dir: &Path,
+    options: &ScalingOptions,
+    control: RunControl,
+    progress: &ProgressBar,
+) -> Result<RunOutcome<ScalingResult>, LabError> {
+    check(options)?;
+    let grid = ScalingGrid::of(options);
+    let manifest = Manifest::new(RunKind::Scaling, control.shard, &grid)?;
+    let (mut journal, mut rows) = open_run::<ScalingRow>(dir, &manifest, control.resume)?;
+    let done: HashSet<UnitKey> = rows.iter().map(ScalingRow::key).collect();
+    let todo = grid
+        .keys()
+        .into_iter()
+        .filter(|k| control.shard.owns(k) && !done.contains(k))
+        .count();
+    if todo == 0 && control.resume && dir.join(SUMMARY).exists() {
+        return Ok(RunOutcome::NothingToDo { rows: rows.len() });
+    }
+    progress.set_length(todo as u64);
+    let before = rows.len();
+    measure_pending(options, control.shard, &done, progress, &mut |r| {
+        journal.append(&r)?;
+        rows.push(r);
+        Ok(())
+    })?;
+    let measured = rows.len() - before;
+    let result = ScalingResult::from_rows(&grid, control.shard, rows)?;
+    let written = result.write(dir)?;
+    Ok(RunOutcome::Ran {
+        measured,
+        result: Box::new(result),
+        written,
     })
+}
+
+/// Joins the shard folders of one study into `out` (see [`super::merge`]); the fits are
+/// made from the joined rows.
+pub(crate) fn merge(shards: &[(PathBuf, Manifest)], out: &Path) -> Result<MergeReport, LabError> {
+    let grid: ScalingGrid = shard_grid(shards)?;
+    let rows = join_rows(
+        read_journals::<ScalingRow>(shards, ROWS)?,
+        &grid.keys(),
+        ScalingRow::key,
+        "prefilter scaling",
+    )?;
+    let result = ScalingResult::from_rows(&grid, Shard::WHOLE, rows)?;
+    let mut written = write_merged(shards, out, &result.rows)?;
+    written.extend(result.write(out)?);
+    Ok(MergeReport::new(
+        RunKind::Scaling,
+        shards.len() as u32,
+        result.rows.len(),
+        result.rows.iter().map(|r| r.host.as_str()),
+        written,
+    ))
 }
 
 /// One method on one scene: rendered `repeats` times, the stats of the last render.
@@ -379,12 +556,14 @@ fn row(
     let (median, min, max) = spread(&times);
     let s = rendered.stats;
     let pixels = screen.pixel_count() as u64;
+    let zbuffer_bytes = plain_zbuffer_bytes(screen.pixel_count()) as u64;
     Ok(ScalingRow {
         study,
         spec: method.spec(),
         name: short_spec(&method.spec()),
         family: family(method),
         label: s.method,
+        filter: filter.name().to_string(),
         width: screen.width,
         height: screen.height,
         pixels,
@@ -400,12 +579,65 @@ fn row(
         tagged_pixels: s.tagged_pixels,
         record_bytes: s.record_bytes,
         tagged_fraction: s.tagged_pixels as f64 / pixels as f64,
-        zbuffer_bytes: 0,
-        bytes_above_zbuffer_per_tagged: None,
+        zbuffer_bytes,
+        bytes_above_zbuffer_per_tagged: (s.tagged_pixels > 0)
+            .then(|| (s.bytes as f64 - zbuffer_bytes as f64) / s.tagged_pixels as f64),
         fragments: s.fragments,
         overflows: s.overflows,
-        phases: s.phases,
+        phases: s
+            .phases
+            .iter()
+            .map(|p| PhaseTime {
+                name: p.name.to_string(),
+                time: p.time.as_secs_f64(),
+            })
+            .collect(),
+        host: host_name().to_string(),
+        threads: thread_count(),
     })
+}
+
+impl ScalingResult {
+    /// The result of the rows of `grid` measured so far, in grid order, with the fits made
+    /// from them. Rows not of the grid are an error.
+    pub fn from_rows(
+        grid: &ScalingGrid,
+        shard: Shard,
+        rows: Vec<ScalingRow>,
+    ) -> Result<Self, LabError> {
+        let keys = grid.keys();
+        let mut keyed = Vec::with_capacity(rows.len());
+        for r in rows {
+            let at = keys.iter().position(|k| *k == r.key()).ok_or_else(|| {
+                LabError::Invalid(format!("row {} is not of this study's grid", r.key()))
+            })?;
+            keyed.push((at, r));
+        }
+        keyed.sort_by_key(|(at, _)| *at);
+        let rows: Vec<ScalingRow> = keyed.into_iter().map(|(_, r)| r).collect();
+        let fits = fits(&rows, &grid.methods);
+        let distinct = |v: Vec<String>| -> Vec<String> {
+            v.into_iter()
+                .collect::<std::collections::BTreeSet<_>>()
+                .into_iter()
+                .collect()
+        };
+        let mut threads: Vec<usize> = rows.iter().map(|r| r.threads).collect();
+        threads.sort_unstable();
+        threads.dedup();
+        Ok(ScalingResult {
+            filter: grid.filter.clone(),
+            repeats: grid.repeats,
+            threads,
+            hosts: distinct(rows.iter().map(|r| r.host.clone()).collect()),
+            shard,
+            triangles_size: grid.triangles_size,
+            density: grid.density,
+            methods: grid.methods.clone(),
+            rows,
+            fits,
+        })
+    }
 }
 
 /// The fits of every method (in `methods` order) in every study that has rows.
@@ -529,7 +761,7 @@ impl ScalingResult {
                 let phases: Vec<String> = r
                     .phases
                     .iter()
-                    .map(|p| format!("{}={}", p.name, p.time.as_secs_f64()))
+                    .map(|p| format!("{}={}", p.name, p.time))
                     .collect();
                 vec![
                     r.study.name().to_string(),
@@ -638,13 +870,33 @@ impl ScalingResult {
                 sig3(self.density)
             ));
         }
-        format!(
-            "mesh-field-like scenes, filter {}, median of {} render(s), {} thread(s); {}",
+        let mut out = format!(
+            "mesh-field-like scenes, filter {}, median of {} render(s), {}; {}",
             self.filter,
             self.repeats,
-            self.threads,
+            self.threads_text(),
             studies.join(", ")
-        )
+        );
+        if !self.shard.is_whole() {
+            out.push_str(&format!(
+                "; shard {} of the study (join the shards with `prefilter merge`)",
+                self.shard
+            ));
+        }
+        if self.hosts.len() > 1 {
+            out.push_str(&format!(
+                "; timed on {} hosts ({}): times compare only within one",
+                self.hosts.len(),
+                self.hosts.join(", ")
+            ));
+        }
+        out
+    }
+
+    /// `2 thread(s)`, or the counts of the shards when they differ.
+    fn threads_text(&self) -> String {
+        let t: Vec<String> = self.threads.iter().map(usize::to_string).collect();
+        format!("{} thread(s)", t.join(" or "))
     }
 
     /// The markdown table of growth exponents (the README's).
@@ -725,6 +977,7 @@ impl ScalingResult {
                     .map(|spec| {
                         let e = exponent_text(self.fit_of(study, spec).and_then(fit_of));
                         Series {
+                            family: super::spec_family(spec),
                             name: format!(
                                 "{} ({symbol} ∝ {}^{e})",
                                 short_spec(spec),
@@ -740,15 +993,20 @@ impl ScalingResult {
                         }
                     })
                     .collect();
+                let per_host = stem == "time" && self.hosts.len() > 1;
                 let chart = Chart {
                     title: format!(
-                        "{} vs {x_stem}: mesh-field-like, {}, {} thread(s)",
+                        "{} vs {x_stem}: mesh-field-like, {}, {}",
                         stem.replace('-', " "),
                         self.filter,
-                        self.threads
+                        self.threads_text()
                     ),
                     x_label: x_label.clone(),
-                    y_label: y_label.to_string(),
+                    y_label: if per_host {
+                        format!("{y_label}{}", super::sweep::PER_SHARD_HOST)
+                    } else {
+                        y_label.to_string()
+                    },
                     x_log: true,
                     y_log: true,
                     series,
@@ -759,16 +1017,12 @@ impl ScalingResult {
             .collect()
     }
 
-    /// Writes `scaling.csv`, `scaling.json`, `scaling.md` and the charts under `charts/`
-    /// into `dir`; returns the paths written.
+    /// Writes `scaling.csv`, `scaling.md`, the charts under `charts/` and last
+    /// `scaling.json` into `dir`; returns the paths written.
     pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>, LabError> {
         create_dir(dir)?;
         let mut written = Vec::new();
-        for (name, text) in [
-            ("scaling.csv", self.csv()),
-            ("scaling.json", serde_json::to_string_pretty(self)?),
-            ("scaling.md", self.report()),
-        ] {
+        for (name, text) in [("scaling.csv", self.csv()), ("scaling.md", self.report())] {
             let path = dir.join(name);
             write_text(&path, &text)?;
             written.push(path);
@@ -780,6 +1034,10 @@ impl ScalingResult {
                 written.extend(chart.write(&charts.join(stem))?);
             }
         }
+        // Last: a folder with its summary JSON was written whole.
+        let json = dir.join(SUMMARY);
+        write_text(&json, &serde_json::to_string_pretty(self)?)?;
+        written.push(json);
         Ok(written)
     }
 }

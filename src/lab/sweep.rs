@@ -16,22 +16,28 @@
 //! Specs that do not parse are skipped with a warning (so a grid may list methods that are
 //! not built yet). [`DEFAULT_GRID`] is the grid used when none is given.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashSet};
 use std::path::{Path, PathBuf};
 
 use indicatif::ProgressBar;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::filter::Filter;
 use crate::geometry::project;
+use crate::imaging::LinearImage;
 use crate::raster::Method;
 use crate::scene::gltf::LoadOptions;
 use crate::scene::patterns;
 use crate::scene::source::SceneSource;
 
 use super::chart::{Chart, Series};
+use super::journal::Journal;
+use super::manifest::{
+    Manifest, RunControl, RunKind, RunOutcome, host_name, open_run, thread_count,
+};
 use super::measure::{measure, seam_region, spread, time_renders};
 use super::pareto::pareto_front;
+use super::shard::{Fnv1a, Shard, UnitKey};
 use super::table::{markdown_table, measurements_csv, sig3};
 use super::{LabError, Measurement, create_dir, knobs, reference_method, write_text};
 
@@ -144,15 +150,106 @@ pub struct SweepOptions {
     pub reference_samples: u32,
 }
 
+/// What a sweep measures, as its manifest records it: two shards merge only when their
+/// grids are equal.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepGrid {
+    /// Scene names, in order.
+    pub scenes: Vec<String>,
+    /// Filter names, in order.
+    pub filters: Vec<String>,
+    /// Canonical method specs, in order.
+    pub methods: Vec<String>,
+    pub width: u32,
+    pub height: u32,
+    pub repeats: usize,
+    pub reference_samples: u32,
+}
+
+impl SweepGrid {
+    /// The grid of `options` (scene arguments resolved to names).
+    pub fn of(options: &SweepOptions) -> Result<Self, LabError> {
+        let scenes = options
+            .scenes
+            .iter()
+            .map(|s| Ok(SceneSource::parse(s)?.name()))
+            .collect::<Result<Vec<_>, LabError>>()?;
+        Ok(Self {
+            scenes,
+            filters: options
+                .filters
+                .iter()
+                .map(|f| f.name().to_string())
+                .collect(),
+            methods: options.methods.iter().map(Method::spec).collect(),
+            width: options.size.0,
+            height: options.size.1,
+            repeats: options.repeats.max(1),
+            reference_samples: options.reference_samples,
+        })
+    }
+
+    /// Every measurement of the grid, in grid order: scene, then filter, then method.
+    pub fn keys(&self) -> Vec<UnitKey> {
+        let mut out = Vec::new();
+        for scene in &self.scenes {
+            for filter in &self.filters {
+                for spec in &self.methods {
+                    out.push(UnitKey::new(scene, filter, spec));
+                }
+            }
+        }
+        out
+    }
+
+    /// The position of a measurement in [`keys`](Self::keys), if it is in the grid.
+    fn position(&self, key: &UnitKey) -> Option<(usize, usize, usize)> {
+        let at = |list: &[String], x: &str| list.iter().position(|s| s == x);
+        Some((
+            at(&self.scenes, &key.scene)?,
+            at(&self.filters, &key.filter)?,
+            at(&self.methods, &key.spec)?,
+        ))
+    }
+}
+
+/// The key of a measured row.
+pub fn row_key(m: &Measurement) -> UnitKey {
+    UnitKey::new(&m.scene, &m.filter, &m.spec)
+}
+
 /// The reference of one scene × filter.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ReferenceRun {
     pub scene: String,
     pub filter: String,
     pub spec: String,
+    #[serde(with = "super::json_float")]
     pub time_s: f64,
+    #[serde(with = "super::json_float::option")]
     pub standard_error: Option<f64>,
     pub notes: Vec<String>,
+    /// FNV-1a of the image's bits ([`image_hash`]): every shard renders the references it
+    /// needs, and errors are comparable across shards only when these agree.
+    pub image_hash: String,
+    pub host: String,
+    pub threads: usize,
+}
+
+/// The file name of a sweep folder's journal of references.
+pub const REFERENCES: &str = "references.jsonl";
+
+/// FNV-1a of an image's size and pixel bits, as hex.
+pub fn image_hash(image: &LinearImage) -> String {
+    let mut h = Fnv1a::new();
+    h.write(&image.width.to_le_bytes());
+    h.write(&image.height.to_le_bytes());
+    for p in &image.pixels {
+        for c in p.to_array() {
+            h.write(&c.to_bits().to_le_bytes());
+        }
+    }
+    format!("{:016x}", h.finish())
 }
 
 /// Every figure of a sweep.
@@ -166,61 +263,173 @@ pub struct SweepResult {
     pub methods: Vec<String>,
     /// Whether `point` was among the methods (it is timed as the baseline either way).
     pub point_listed: bool,
+    /// The slice of the grid the rows are (1/1 for a whole or merged sweep).
+    pub shard: Shard,
+    /// The machines the rows were timed on; times are comparable only on one.
+    pub hosts: Vec<String>,
     pub references: Vec<ReferenceRun>,
     pub rows: Vec<Measurement>,
 }
 
-/// Renders needed by a sweep (for a progress bar's length): per scene × filter, the methods,
-/// the reference and `point` if it is not listed.
-pub fn render_count(options: &SweepOptions) -> u64 {
-    let point = u64::from(!options.methods.contains(&Method::Point));
-    (options.scenes.len() * options.filters.len()) as u64
-        * (options.methods.len() as u64 + 1 + point)
+/// One finished piece of a sweep, handed on as soon as it is done.
+#[derive(Clone, Debug)]
+pub enum Finished {
+    Reference(ReferenceRun),
+    Row(Measurement),
 }
 
-/// Runs the sweep, advancing `progress` by one per render set (see [`render_count`]).
+/// What is already measured: the rows and references of an earlier (resumed) run.
+#[derive(Clone, Debug, Default)]
+pub struct Done {
+    pub rows: Vec<Measurement>,
+    pub references: Vec<ReferenceRun>,
+}
+
+/// The measurements of `grid` in `shard` that are not in `done`, in grid order.
+pub fn pending(grid: &SweepGrid, shard: Shard, done: &Done) -> Vec<UnitKey> {
+    let have: HashSet<UnitKey> = done.rows.iter().map(row_key).collect();
+    grid.keys()
+        .into_iter()
+        .filter(|k| shard.owns(k) && !have.contains(k))
+        .collect()
+}
+
+/// Renders needed for `pending` measurements (for a progress bar's length): per scene ×
+/// filter, the methods, the reference and `point` as the baseline if it is not among them.
+pub fn render_count(pending: &[UnitKey]) -> u64 {
+    let mut groups: BTreeMap<(&str, &str), bool> = BTreeMap::new();
+    for k in pending {
+        *groups.entry((&k.scene, &k.filter)).or_default() |= k.spec == Method::Point.spec();
+    }
+    pending.len() as u64
+        + groups
+            .values()
+            .map(|&point| 1 + u64::from(!point))
+            .sum::<u64>()
+}
+
+/// Runs the whole sweep in memory, advancing `progress` by one per render set (see
+/// [`render_count`]).
 pub fn run(options: &SweepOptions, progress: &ProgressBar) -> Result<SweepResult, LabError> {
+    let grid = SweepGrid::of(options)?;
+    let mut measured = Done::default();
+    measure_pending(
+        options,
+        Shard::WHOLE,
+        &Done::default(),
+        progress,
+        &mut |f| {
+            match f {
+                Finished::Row(m) => measured.rows.push(m),
+                Finished::Reference(r) => measured.references.push(r),
+            }
+            Ok(())
+        },
+    )?;
+    SweepResult::from_parts(&grid, Shard::WHOLE, measured)
+}
+
+/// Measures every measurement of `options` in `shard` that `done` lacks, scene by scene
+/// and filter by filter, handing each reference and row to `sink` as it finishes. A scene ×
+/// filter with nothing pending is neither loaded nor rendered. `point`'s time on each scene ×
+/// filter (the baseline of `time_vs_point`) is its row's when this shard measures `point`,
+/// else it is timed here as the baseline.
+pub fn measure_pending(
+    options: &SweepOptions,
+    shard: Shard,
+    done: &Done,
+    progress: &ProgressBar,
+    sink: &mut dyn FnMut(Finished) -> Result<(), LabError>,
+) -> Result<(), LabError> {
     let (w, h) = options.size;
     crate::raster::check_image_size(w, h)?;
-    let point_listed = options.methods.contains(&Method::Point);
+    let grid = SweepGrid::of(options)?;
+    let todo: HashSet<UnitKey> = pending(&grid, shard, done).into_iter().collect();
+    if todo.is_empty() {
+        return Ok(());
+    }
     let reference = reference_method(options.reference_samples);
-    let mut rows = Vec::new();
-    let mut references = Vec::new();
-    let mut names = Vec::new();
-    for arg in &options.scenes {
+    let point_spec = Method::Point.spec();
+    let owns_point = |scene: &str, filter: &str| {
+        options.methods.contains(&Method::Point)
+            && shard.owns(&UnitKey::new(scene, filter, &point_spec))
+    };
+    // The methods with point first, so that its time is the baseline of the others.
+    let mut methods: Vec<&Method> = options.methods.iter().collect();
+    methods.sort_by_key(|m| **m != Method::Point);
+    for (arg, name) in options.scenes.iter().zip(&grid.scenes) {
+        let wanted =
+            |filter: &str, m: &Method| todo.contains(&UnitKey::new(name, filter, &m.spec()));
+        if !options
+            .filters
+            .iter()
+            .any(|f| methods.iter().any(|m| wanted(f.name(), m)))
+        {
+            continue;
+        }
         let source = SceneSource::parse(arg)?;
-        let name = source.name();
-        names.push(name.clone());
         let scene = source.load(Some((w, h)), 0.0, &LoadOptions::DEFAULT)?;
         let screen = project(&scene, w, h);
         for &filter in &options.filters {
+            let fname = filter.name();
+            if !methods.iter().any(|m| wanted(fname, m)) {
+                continue;
+            }
             progress.set_message(format!("{name} {filter} reference"));
             let (r, times) = time_renders(&reference, &screen, filter, 1)?;
             progress.inc(1);
-            references.push(ReferenceRun {
+            let run = ReferenceRun {
                 scene: name.clone(),
-                filter: filter.name().to_string(),
+                filter: fname.to_string(),
                 spec: reference.spec(),
                 time_s: spread(&times).0,
                 standard_error: r.stats.standard_error,
                 notes: r.stats.notes.clone(),
-            });
-            let ref_image = r.image;
-            let point_s = if point_listed {
-                None
-            } else {
-                progress.set_message(format!("{name} {filter} point (baseline)"));
-                let t =
-                    spread(&time_renders(&Method::Point, &screen, filter, options.repeats)?.1).0;
-                progress.inc(1);
-                Some(t)
+                image_hash: image_hash(&r.image),
+                host: host_name().to_string(),
+                threads: thread_count(),
             };
-            let seam = seam_region(&name, &screen, filter);
-            let first = rows.len();
-            for m in &options.methods {
+            match done
+                .references
+                .iter()
+                .find(|d| d.scene == run.scene && d.filter == run.filter)
+            {
+                Some(d) if d.image_hash != run.image_hash => {
+                    return Err(LabError::Invalid(format!(
+                        "the reference of {name} {filter} differs from the one the earlier run \
+                         measured against (image {} against {}): the scene or the build \
+                         changed; start over without --resume",
+                        run.image_hash, d.image_hash
+                    )));
+                }
+                Some(_) => {}
+                None => sink(Finished::Reference(run))?,
+            }
+            let ref_image = r.image;
+            let logged_point = done
+                .rows
+                .iter()
+                .find(|m| m.scene == *name && m.filter == fname && m.spec == point_spec);
+            let mut point_s = match logged_point {
+                Some(m) if owns_point(name, fname) => Some(m.time_median_s),
+                _ if owns_point(name, fname) => None,
+                _ => {
+                    progress.set_message(format!("{name} {filter} point (baseline)"));
+                    let t =
+                        spread(&time_renders(&Method::Point, &screen, filter, options.repeats)?.1)
+                            .0;
+                    progress.inc(1);
+                    Some(t)
+                }
+            };
+            let seam = seam_region(name, &screen, filter);
+            for m in &methods {
+                if !wanted(fname, m) {
+                    continue;
+                }
                 progress.set_message(format!("{name} {filter} {}", m.spec()));
-                let (row, _) = measure(
-                    &name,
+                let (mut row, _) = measure(
+                    name,
                     &screen,
                     filter,
                     m,
@@ -229,35 +438,139 @@ pub fn run(options: &SweepOptions, progress: &ProgressBar) -> Result<SweepResult
                     point_s.unwrap_or(0.0),
                     seam.as_ref(),
                 )?;
-                rows.push(row);
+                if **m == Method::Point {
+                    point_s = Some(row.time_median_s);
+                    row.time_vs_point = 1.0;
+                }
+                sink(Finished::Row(row))?;
                 progress.inc(1);
-            }
-            let point_s = point_s.unwrap_or_else(|| {
-                rows[first..]
-                    .iter()
-                    .find(|m| m.family == "point")
-                    .map_or(f64::NAN, |m| m.time_median_s)
-            });
-            for m in &mut rows[first..] {
-                m.time_vs_point = m.time_median_s / point_s;
             }
         }
     }
-    Ok(SweepResult {
-        width: w,
-        height: h,
-        repeats: options.repeats.max(1),
-        scenes: names,
-        filters: options
-            .filters
-            .iter()
-            .map(|f| f.name().to_string())
-            .collect(),
-        methods: options.methods.iter().map(Method::spec).collect(),
-        point_listed,
-        references,
-        rows,
+    Ok(())
+}
+
+/// Runs shard `control.shard` of the sweep into `dir` (DESIGN §11): `manifest.json` first,
+/// then every reference and measurement appended to `references.jsonl` and `rows.jsonl` as
+/// it finishes, then the summary files drawn from all the rows. With `control.resume`, the
+/// rows already in `dir` are kept and not measured again.
+pub fn run_in(
+    dir: &Path,
+    options: &SweepOptions,
+    control: RunControl,
+    progress: &ProgressBar,
+) -> Result<RunOutcome<SweepResult>, LabError> {
+    let grid = SweepGrid::of(options)?;
+    let manifest = Manifest::new(RunKind::Sweep, control.shard, &grid)?;
+    let (mut rows, kept_rows) = open_run::<Measurement>(dir, &manifest, control.resume)?;
+    let (mut refs, kept_refs) = Journal::open(&dir.join(REFERENCES), control.resume)?;
+    let mut done = Done {
+        rows: kept_rows,
+        references: dedup_references(kept_refs)?,
+    };
+    let todo = pending(&grid, control.shard, &done);
+    if todo.is_empty() && control.resume && dir.join(SUMMARY).exists() {
+        return Ok(RunOutcome::NothingToDo {
+            rows: done.rows.len(),
+        });
+    }
+    progress.set_length(render_count(&todo));
+    let before = done.rows.len();
+    let earlier = done.clone();
+    measure_pending(options, control.shard, &earlier, progress, &mut |f| {
+        match f {
+            Finished::Row(m) => {
+                rows.append(&m)?;
+                done.rows.push(m);
+            }
+            Finished::Reference(r) => {
+                refs.append(&r)?;
+                done.references.push(r);
+            }
+        }
+        Ok(())
+    })?;
+    let measured = done.rows.len() - before;
+    let result = SweepResult::from_parts(&grid, control.shard, done)?;
+    let written = result.write(dir)?;
+    Ok(RunOutcome::Ran {
+        measured,
+        result: Box::new(result),
+        written,
     })
+}
+
+/// One reference per scene × filter: a resumed run may have rendered one twice; both must
+/// be the same image.
+pub fn dedup_references(refs: Vec<ReferenceRun>) -> Result<Vec<ReferenceRun>, LabError> {
+    let mut out: Vec<ReferenceRun> = Vec::new();
+    for r in refs {
+        match out
+            .iter()
+            .find(|o| o.scene == r.scene && o.filter == r.filter)
+        {
+            Some(o) if o.image_hash != r.image_hash => {
+                return Err(LabError::Invalid(format!(
+                    "two references of {} {} differ (image {} on {} against {} on {}): errors \
+                     measured against them are not comparable",
+                    r.scene, r.filter, o.image_hash, o.host, r.image_hash, r.host
+                )));
+            }
+            Some(_) => {}
+            None => out.push(r),
+        }
+    }
+    Ok(out)
+}
+
+/// The summary file written last: a folder that has it was written whole.
+pub const SUMMARY: &str = "sweep.json";
+
+impl SweepResult {
+    /// The result of the rows and references of `grid` measured so far (in grid order;
+    /// references of scene × filters without rows are dropped). Rows not of the grid are an
+    /// error.
+    pub fn from_parts(grid: &SweepGrid, shard: Shard, done: Done) -> Result<Self, LabError> {
+        let mut rows = done.rows;
+        let mut keyed = Vec::with_capacity(rows.len());
+        for m in rows.drain(..) {
+            let at = grid.position(&row_key(&m)).ok_or_else(|| {
+                LabError::Invalid(format!("row {} is not of this sweep's grid", row_key(&m)))
+            })?;
+            keyed.push((at, m));
+        }
+        keyed.sort_by_key(|(at, _)| *at);
+        let rows: Vec<Measurement> = keyed.into_iter().map(|(_, m)| m).collect();
+        let mut references: Vec<ReferenceRun> = done
+            .references
+            .into_iter()
+            .filter(|r| {
+                rows.iter()
+                    .any(|m| m.scene == r.scene && m.filter == r.filter)
+            })
+            .collect();
+        references
+            .sort_by_key(|r| grid.position(&UnitKey::new(&r.scene, &r.filter, &grid.methods[0])));
+        let hosts: Vec<String> = rows
+            .iter()
+            .map(|m| m.host.clone())
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .collect();
+        Ok(SweepResult {
+            width: grid.width,
+            height: grid.height,
+            repeats: grid.repeats,
+            scenes: grid.scenes.clone(),
+            filters: grid.filters.clone(),
+            methods: grid.methods.clone(),
+            point_listed: grid.methods.contains(&Method::Point.spec()),
+            shard,
+            hosts,
+            references,
+            rows,
+        })
+    }
 }
 
 /// The two cost axes of the Pareto charts.
@@ -317,8 +630,9 @@ fn families(rows: &[&Measurement]) -> Vec<String> {
     f
 }
 
-/// Cost-vs-RMSE chart of `rows`, one series per family, the Pareto front marked.
-fn cost_chart(title: &str, rows: &[&Measurement], cost: Cost, total: bool) -> Chart {
+/// Cost-vs-RMSE chart of `rows`, one series per family, the Pareto front marked; `hosts`
+/// says that the times come from more than one machine.
+fn cost_chart(title: &str, rows: &[&Measurement], cost: Cost, total: bool, hosts: bool) -> Chart {
     let series = families(rows)
         .into_iter()
         .map(|f| Series {
@@ -327,6 +641,7 @@ fn cost_chart(title: &str, rows: &[&Measurement], cost: Cost, total: bool) -> Ch
                 .filter(|m| m.family == f)
                 .map(|m| (cost.of(m), m.rmse))
                 .collect(),
+            family: f.clone(),
             name: f,
             ..Series::default()
         })
@@ -336,10 +651,16 @@ fn cost_chart(title: &str, rows: &[&Measurement], cost: Cost, total: bool) -> Ch
     Chart {
         title: title.to_string(),
         x_label: match cost {
-            Cost::Time if total => "sum over the scenes of the median wall time, s (log)".into(),
-            Cost::Time => "median wall time per render, s (log)".into(),
-            Cost::Memory => "working memory, bytes per pixel (log)".into(),
-        },
+            Cost::Time if total => "sum over the scenes of the median wall time, s (log)",
+            Cost::Time => "median wall time per render, s (log)",
+            Cost::Memory => "working memory, bytes per pixel (log)",
+        }
+        .to_string()
+            + if hosts && cost == Cost::Time {
+                PER_SHARD_HOST
+            } else {
+                ""
+            },
         y_label: "RMSE against the reference (log)".into(),
         x_log: true,
         y_log: true,
@@ -383,6 +704,7 @@ fn knob_chart(title: &str, rows: &[&Measurement]) -> Option<Chart> {
         .into_iter()
         .map(|(spec, pts)| Series {
             name: super::short_spec(&spec),
+            family: super::spec_family(&spec),
             points: pts.iter().map(|p| (p.value, p.rmse)).collect(),
             line: true,
             annotations: pts
@@ -402,6 +724,9 @@ fn knob_chart(title: &str, rows: &[&Measurement]) -> Option<Chart> {
         front: Vec::new(),
     })
 }
+
+/// Added to a time axis's label when the times come from more than one machine.
+pub const PER_SHARD_HOST: &str = "; per-shard host";
 
 /// Chart folder of the all-scenes aggregate.
 const ALL: &str = "all-scenes";
@@ -451,9 +776,6 @@ impl SweepResult {
         let csv = dir.join("sweep.csv");
         write_text(&csv, &measurements_csv(&self.rows))?;
         written.push(csv);
-        let json = dir.join("sweep.json");
-        write_text(&json, &serde_json::to_string_pretty(self)?)?;
-        written.push(json);
 
         let mut chart_list = Vec::new();
         for g in self.groups() {
@@ -474,6 +796,7 @@ impl SweepResult {
                         &rows,
                         Cost::Time,
                         g.slug == ALL,
+                        self.hosts.len() > 1,
                     )),
                 ),
                 (
@@ -483,6 +806,7 @@ impl SweepResult {
                         &rows,
                         Cost::Memory,
                         g.slug == ALL,
+                        false,
                     )),
                 ),
             ];
@@ -506,6 +830,10 @@ impl SweepResult {
         let choosing = dir.join("choosing-a-method.md");
         write_text(&choosing, &self.choosing_a_method())?;
         written.push(choosing);
+        // Last: a folder with its summary JSON was written whole.
+        let json = dir.join(SUMMARY);
+        write_text(&json, &serde_json::to_string_pretty(self)?)?;
+        written.push(json);
         Ok(written)
     }
 
@@ -521,12 +849,32 @@ impl SweepResult {
             self.height,
             self.repeats
         );
+        if !self.shard.is_whole() {
+            s.push_str(&format!(
+                "This folder is shard {} of the sweep: {} of its measurements. Join the \
+                 shards' folders with `prefilter merge DIR... -o OUT`.\n\n",
+                self.shard,
+                self.rows.len()
+            ));
+        }
+        if self.hosts.len() > 1 {
+            s.push_str(&format!(
+                "The rows were timed on {} machines ({}): times compare only between rows \
+                 of one host (the `host` column); errors compare everywhere.\n\n",
+                self.hosts.len(),
+                self.hosts.join(", ")
+            ));
+        }
         s.push_str(
             "## Files\n\n\
+             - `rows.jsonl` and `references.jsonl`: every measurement and reference, one JSON \
+             line each, appended as it finished (what `--resume` and `merge` read); \
+             `manifest.json`: the grid, the shard and the build.\n\
              - `sweep.csv`: one row per scene × filter × method, every figure a column \
              (times in seconds: `time_median_s`, `time_min_s`, `time_max_s`; `time_vs_point`; \
              `bytes_per_pixel`; counters; `rmse`, `psnr_db`, `max_abs`, `edge_rmse`, \
-             `edge_max_abs`, `energy_relative`, `ssim`).\n\
+             `edge_max_abs`, `energy_relative`, `ssim`; the `host` and `threads` of the \
+             timing).\n\
              - `sweep.json`: the same rows plus the seam figure (tessellated-plane), the \
              methods' notes and the references (time, standard error, how computed).\n\
              - `choosing-a-method.md`: the Pareto choices (time vs RMSE) per scene and \

@@ -32,6 +32,8 @@ pub const CSV_COLUMNS: &[&str] = &[
     "edge_max_abs",
     "energy_relative",
     "ssim",
+    "host",
+    "threads",
 ];
 
 /// A measurement's CSV fields, in [`CSV_COLUMNS`] order.
@@ -61,6 +63,8 @@ pub fn csv_fields(m: &Measurement) -> Vec<String> {
         m.edge_max_abs.to_string(),
         m.energy_relative.to_string(),
         m.ssim.to_string(),
+        m.host.clone(),
+        m.threads.to_string(),
     ]
 }
 
