@@ -94,7 +94,12 @@ fn point_is_timed_as_the_baseline_when_not_listed() {
     assert!(c.point_median_s > 0.0);
     assert_eq!(c.rows.len(), 2);
     assert!(c.rows[0].time_vs_point.is_finite() && c.rows[0].time_vs_point > 0.0);
-    assert!(c.table().contains("timed as the baseline, not listed"));
+    // The footer is wrapped to the table's width.
+    let table = c.table().split_whitespace().collect::<Vec<_>>().join(" ");
+    assert!(
+        table.contains("timed as the baseline, not listed"),
+        "{table}"
+    );
 }
 
 #[test]

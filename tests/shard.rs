@@ -167,14 +167,15 @@ fn a_sweep_in_three_shards_merges_to_the_whole_sweep_row_for_row() {
     }
     let readme = std::fs::read_to_string(merged.join("README.md")).unwrap();
     assert!(!readme.contains("This folder is shard"), "{readme}");
+    // The Pareto choices follow the times, so only their groups are the whole sweep's: every
+    // scene and filter, and all scenes together.
     let choosing = std::fs::read_to_string(merged.join("choosing-a-method.md")).unwrap();
-    assert_eq!(
-        choosing.matches("| all 2 scenes |").count(),
-        std::fs::read_to_string(whole.join("choosing-a-method.md"))
-            .unwrap()
-            .matches("| all 2 scenes |")
-            .count()
-    );
+    for group in ["all 2 scenes", "slender-triangle", "behind-edge"] {
+        for filter in ["box", "tent2"] {
+            let row = format!("| {group} | {filter} | `");
+            assert!(choosing.contains(&row), "{row} in {choosing}");
+        }
+    }
     // The in-memory sweep measures the same.
     let in_memory = sweep::run(&options, &ProgressBar::hidden()).unwrap();
     assert_eq!(
