@@ -523,7 +523,10 @@ fn a_sweep_killed_at_a_random_row_resumes_to_the_rows_of_an_uninterrupted_one() 
         "{}",
         String::from_utf8_lossy(&resumed.stderr)
     );
-    assert!(stdout.contains(&format!("({} new;", n - kept)), "{stdout}");
+    assert!(
+        stdout.contains(&format!(", {} new ->", n - kept)),
+        "{stdout}"
+    );
     let grid: sweep::SweepGrid =
         serde_json::from_value(prefilter::lab::manifest::Manifest::read(&dir).unwrap().grid)
             .unwrap();

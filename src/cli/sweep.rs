@@ -134,7 +134,7 @@ pub fn run(args: SweepArgs) -> Result<(), Box<dyn std::error::Error>> {
         } => {
             progress.finish_and_clear();
             println!(
-                "{} ({measured} new; {} × {} × {}{}) -> {} in {} (see README.md there)",
+                "{} ({} × {} × {}){}, {measured} new -> {} in {} (see README.md there)",
                 count(result.rows.len(), "measurement"),
                 count(result.scenes.len(), "scene"),
                 count(result.methods.len(), "method"),
