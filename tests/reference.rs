@@ -628,3 +628,144 @@ fn reference_speed_256() {
         time_busy(256, 1000, filter);
     }
 }
+
+/// A colour plane with gradient `(gx, gy)` per channel, `base` at `(0, 0)`.
+fn ramp(base: Vec3, gx: Vec3, gy: Vec3) -> ColorPlane {
+    let p = |c: f32, a: f32, b: f32| Plane {
+        a: f64::from(a),
+        b: f64::from(b),
+        c: f64::from(c),
+    };
+    ColorPlane {
+        r: p(base.x, gx.x, gy.x),
+        g: p(base.y, gx.y, gy.y),
+        b: p(base.z, gx.z, gy.z),
+    }
+}
+
+/// `∫∫ h(x − cx) h(y − cy) · plane(x, y)` over the rectangle `[x0, x1] × [y0, y1]` in closed
+/// form: with `S` the partial sum and `T(t) = ∫_{-r}^t s h(s) ds` the first moment,
+/// `plane(c)·ΔS_x ΔS_y + a·ΔT_x ΔS_y + b·ΔS_x ΔT_y`.
+fn rect_integral(
+    filter: Filter,
+    plane: &Plane,
+    (x0, x1, y0, y1): (f64, f64, f64, f64),
+    c: DVec2,
+) -> f64 {
+    let ds = |a: f64, b: f64| filter.partial_sum(b) - filter.partial_sum(a);
+    let dt = |a: f64, b: f64| filter.first_moment(b) - filter.first_moment(a);
+    let (sx, sy) = (ds(x0 - c.x, x1 - c.x), ds(y0 - c.y, y1 - c.y));
+    let (tx, ty) = (dt(x0 - c.x, x1 - c.x), dt(y0 - c.y, y1 - c.y));
+    plane.at(c.x, c.y) * sx * sy + plane.a * tx * sy + plane.b * sx * ty
+}
+
+#[test]
+fn affine_colour_over_overlapping_rectangles_equals_the_closed_form() {
+    // Rectangles at distinct depths with steep colour ramps, edges off the pixel grid,
+    // overlapping one another and the image border: each pixel's visible regions are unions of
+    // grid cells between the rectangles' sides, each integrated in closed form.
+    let mut rng = Lcg(99);
+    let background = Vec3::new(0.7, 0.6, 0.5);
+    let mut scene = ScreenScene::new(12, 10, background);
+    let mut rects = Vec::new();
+    for k in 0..9 {
+        let (x0, y0) = (rng.range(-2.0, 9.0), rng.range(-2.0, 7.0));
+        let (x1, y1) = (x0 + rng.range(0.3, 6.0), y0 + rng.range(0.3, 6.0));
+        let mut g = || {
+            Vec3::new(
+                rng.range(-0.2, 0.2) as f32,
+                rng.range(-0.2, 0.2) as f32,
+                rng.range(-0.2, 0.2) as f32,
+            )
+        };
+        let (gx, gy) = (g(), g());
+        let plane = ramp(Vec3::new(0.5, 0.4, 0.3), gx, gy);
+        let depth = 0.05 + 0.1 * ((k * 4) % 9) as f64;
+        let id = scene
+            .push_flat(&clip::rect(x0, y0, x1, y1), depth, Vec3::ZERO)
+            .unwrap();
+        let p = &mut scene.polygons[id as usize];
+        p.color = plane;
+        for vert in &mut p.vertices {
+            vert.color = plane.at(vert.pos.x, vert.pos.y);
+        }
+        rects.push(((x0, x1, y0, y1), depth, plane));
+    }
+    for filter in Filter::ALL {
+        let img = exact(&scene, filter);
+        let r = filter.radius();
+        let mut worst = 0.0f64;
+        for y in 0..scene.height {
+            for x in 0..scene.width {
+                let c = v(f64::from(x) + 0.5, f64::from(y) + 0.5);
+                let cuts = |lo: f64, hi: f64, sides: &mut dyn Iterator<Item = f64>| {
+                    let mut v: Vec<f64> = [lo, hi]
+                        .into_iter()
+                        .chain(sides.filter(|&s| s > lo && s < hi))
+                        .collect();
+                    v.sort_by(f64::total_cmp);
+                    v
+                };
+                let xs = cuts(
+                    c.x - r,
+                    c.x + r,
+                    &mut rects.iter().flat_map(|(q, _, _)| [q.0, q.1]),
+                );
+                let ys = cuts(
+                    c.y - r,
+                    c.y + r,
+                    &mut rects.iter().flat_map(|(q, _, _)| [q.2, q.3]),
+                );
+                let mut want = DVec3::ZERO;
+                for wx in xs.windows(2) {
+                    for wy in ys.windows(2) {
+                        let cell = (wx[0], wx[1], wy[0], wy[1]);
+                        let mid = v(0.5 * (wx[0] + wx[1]), 0.5 * (wy[0] + wy[1]));
+                        let front = rects
+                            .iter()
+                            .filter(|(q, _, _)| {
+                                mid.x > q.0 && mid.x < q.1 && mid.y > q.2 && mid.y < q.3
+                            })
+                            .min_by(|a, b| a.1.total_cmp(&b.1));
+                        let colour = match front {
+                            Some((_, _, plane)) => *plane,
+                            None => ColorPlane::constant(background),
+                        };
+                        want += DVec3::new(
+                            rect_integral(filter, &colour.r, cell, c),
+                            rect_integral(filter, &colour.g, cell, c),
+                            rect_integral(filter, &colour.b, cell, c),
+                        );
+                    }
+                }
+                worst = worst.max((img.value(x, y) - want).abs().max_element());
+            }
+        }
+        println!("{filter}: affine colour over overlapping rectangles, max error {worst:.2e}");
+        assert!(worst < 1e-12, "{filter}: {worst}");
+    }
+}
+
+#[test]
+fn perspective_gouraud_scene_exact_agrees_with_supersampler() {
+    // A lit cube in perspective: every polygon's colour is the affine plane through its
+    // shaded vertices in screen space (Gouraud in the image plane, as every method reads it),
+    // so the exact path integrates it; the independent supersampler agrees within its error.
+    let pattern = prefilter::scene::patterns::find("rounded-cube").unwrap();
+    let scene = prefilter::geometry::project(&(pattern.build)(32, 32, 3.0), 32, 32);
+    assert!(scene.polygons.iter().any(|p| !p.color.is_constant()));
+    let sampler = ReferenceOptions::DEFAULT
+        .with_mode(ReferenceMode::Supersampled)
+        .with_samples_per_pixel(64 * 64)
+        .with_replicas(4);
+    for filter in [Filter::Box, Filter::Tent2] {
+        let ex = exact(&scene, filter);
+        let ss = sampler.render_detailed(&scene, filter);
+        let se = ss.rendered.stats.standard_error.expect("sampled");
+        let e = rmse(&ex.values, &ss.values);
+        println!(
+            "rounded-cube {filter}: RMSE exact vs supersampled {e:.2e}, standard error {se:.2e}"
+        );
+        assert!(e < 3.0 * se, "{filter}: RMSE {e} vs standard error {se}");
+    }
+}
