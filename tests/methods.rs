@@ -258,3 +258,70 @@ fn a_polygon_crossing_the_camera_plane_renders_its_visible_part_only() {
     assert!(lit_count > 100, "only {lit_count} pixels of floor");
     assert_eq!(wrong, 0);
 }
+
+/// Rectangles at distinct depths with integer top and bottom sides (on every sub-scanline
+/// boundary) and arbitrary left and right ones, each with the colour ramp `gradient(k)`.
+fn ramped_rectangles(gradient: impl Fn(usize) -> (f64, f64)) -> prefilter::geometry::ScreenScene {
+    use prefilter::geometry::{ColorPlane, Plane, ScreenScene, clip};
+    let mut s = ScreenScene::new(24, 16, Vec3::new(0.8, 0.8, 0.7));
+    for k in 0..6 {
+        let x0 = 1.3 + 3.1 * k as f64;
+        let y0 = (1 + (k * 5) % 7) as f64;
+        let rect = clip::rect(x0, y0, x0 + 6.77, y0 + 6.0);
+        let id = s
+            .push_flat(&rect, 0.1 + 0.13 * ((k * 4) % 6) as f64, Vec3::ZERO)
+            .unwrap();
+        let (a, b) = gradient(k);
+        let plane = |c: f64| Plane {
+            a,
+            b,
+            c: c - a * x0 - b * y0,
+        };
+        let p = &mut s.polygons[id as usize];
+        p.color = ColorPlane {
+            r: plane(0.1),
+            g: plane(0.5),
+            b: plane(0.9),
+        };
+        for v in &mut p.vertices {
+            v.color = p.color.at(v.pos.x, v.pos.y);
+        }
+    }
+    s
+}
+
+#[test]
+fn scanline_integrates_colour_exactly_along_its_sub_scanlines() {
+    // Colour ramps along x over rectangles whose horizontal sides lie on sub-scanline
+    // boundaries: every visible segment is a rectangle and its colour is linear along it
+    // (`c₀ ΔS + c₁ ΔM`), so scanline is exact for any n — to the f32 rounding of the images.
+    let along_x = ramped_rectangles(|k| (0.1 * (k as f64 - 2.5), 0.0));
+    // Ramps along y too: each sub-scanline takes its colour at its own y (the rectangle rule,
+    // as for its coverage), exact where the footprint lies inside a surface in y and
+    // converging with n where a horizontal edge cuts it.
+    let both = ramped_rectangles(|k| (0.1 * (k as f64 - 2.5), 0.05 * (3.0 - k as f64)));
+    for f in [Filter::Box, Filter::Tent2, Filter::Mitchell] {
+        let reference = render(REFERENCE, &along_x, f);
+        for n in [1, 4] {
+            let e = errors(&render(&format!("scanline/{n}"), &along_x, f), &reference).unwrap();
+            println!("ramps along x, {f}, scanline/{n}: max {:.2e}", e.max_abs);
+            assert!(e.max_abs < 3e-7, "{f} n={n}: {}", e.max_abs);
+        }
+        let reference = render(REFERENCE, &both, f);
+        let e: Vec<f64> = [1, 4, 16]
+            .iter()
+            .map(|n| rmse(&render(&format!("scanline/{n}"), &both, f), &reference))
+            .collect();
+        println!(
+            "ramps along x and y, {f}, scanline/1, 4, 16: RMSE {:.2e} {:.2e} {:.2e}",
+            e[0], e[1], e[2]
+        );
+        if f == Filter::Box {
+            // The box's footprint ends on pixel rows, which are sub-scanline boundaries: the
+            // strips' y-terms cancel about each centre.
+            assert!(e.iter().all(|&e| e < 3e-7), "{f}: {e:?}");
+        } else {
+            assert!(e[1] < e[0] / 8.0 && e[2] < e[1] / 8.0, "{f}: {e:?}");
+        }
+    }
+}
