@@ -1,5 +1,6 @@
-//! Criterion benchmarks of every method on the scenes of issues 4, 5 and 9: `mesh-field`
-//! (1920×1080, about 200 000 triangles), `layers-20k` (1024², 20 000 triangles),
+//! Criterion benchmarks of every method on the benchmark scenes: `mesh-field` (1920×1080,
+//! about 200 000 triangles), `faceted-field` (the same surface, one colour per face, every edge
+//! a crease), `layers-20k` (1024², 20 000 triangles),
 //! `crow-parabolas` at 1024² (Crow Fig. 3) and `rounded-cube` at its default 256², each with
 //! the box filter, projection done once outside the timing. Methods: point, supersample/4
 //! (4×4 grid, kernel down-filter), records (defaults), scanline (16 sub-scanlines), priority.
@@ -7,7 +8,7 @@
 //! Stages of records (`records-stages/<scene>/<phase>`) are timed from the
 //! [`RenderStats::phases`](prefilter::raster::RenderStats) of each render (criterion's
 //! `iter_custom`): tag+samples (tagging and the z-buffer pass, concurrently), cull, count,
-//! draw (fragments) and resolve, on `mesh-field`, `layers-20k` and the
+//! draw (fragments) and resolve, on `mesh-field`, `faceted-field`, `layers-20k` and the
 //! Crow pattern at 1024².
 //!
 //! Kept short so that `cargo bench` ends in a few minutes on 2 cores: 10 samples of one
@@ -24,8 +25,9 @@ use prefilter::raster::Method;
 use prefilter::scene::patterns;
 
 /// (scene, width, height).
-const SCENES: [(&str, u32, u32); 4] = [
+const SCENES: [(&str, u32, u32); 5] = [
     ("mesh-field", 1920, 1080),
+    ("faceted-field", 1920, 1080),
     ("layers-20k", 1024, 1024),
     ("crow-parabolas", 1024, 1024),
     ("rounded-cube", 256, 256),
@@ -69,7 +71,7 @@ fn methods(c: &mut Criterion) {
 
 fn record_stages(c: &mut Criterion) {
     let method: Method = "records".parse().expect("method spec");
-    for (name, w, h) in &SCENES[..3] {
+    for (name, w, h) in &SCENES[..4] {
         let s = screen(name, *w, *h);
         let mut g = configure(c, &format!("records-stages/{name}"));
         for phase in RECORD_PHASES {

@@ -6,6 +6,7 @@
 
 use std::collections::HashMap;
 
+use prefilter::geometry::adjacency::Adjacency;
 use prefilter::geometry::{ScreenScene, project};
 use prefilter::scene::Scene;
 use prefilter::scene::patterns::{self, bench};
@@ -142,6 +143,46 @@ fn mesh_field_is_continuous_smooth_and_objects_float_in_front() {
         .iter()
         .fold((f32::MAX, f32::MIN), |(a, b), &l| (a.min(l), b.max(l)));
     assert!(hi - lo > 0.5, "shading range {lo}..{hi}");
+}
+
+#[test]
+fn faceted_field_is_mesh_field_with_one_colour_per_face_and_every_edge_a_crease() {
+    let (w, h) = (480, 270);
+    let (_, smooth) = build("mesh-field", w, h);
+    let (_, faceted) = build("faceted-field", w, h);
+    assert_clean(&faceted, "faceted-field");
+    assert_eq!(faceted.polygons.len(), smooth.polygons.len());
+    let adjacency = Adjacency::build(&faceted);
+    for (f, s) in faceted.polygons.iter().zip(&smooth.polygons) {
+        // The same triangles in the same places.
+        let points = |p: &prefilter::geometry::ScreenPolygon| -> Vec<_> {
+            p.vertices.iter().map(|v| (v.pos, v.z)).collect()
+        };
+        assert_eq!(points(f), points(s));
+        if f.surface != 0 {
+            continue;
+        }
+        // One colour per face, and no neighbour across any edge: every edge is a crease.
+        let c = f.vertices[0].color;
+        assert!(f.vertices.iter().all(|v| v.color == c), "{:?}", f.vertices);
+        assert!(f.color.is_constant());
+        let id = f.id;
+        assert!(
+            (0..3).all(|e| adjacency.neighbour(id, e).is_none()),
+            "polygon {id} keeps a neighbour"
+        );
+    }
+    // The smooth field keeps its neighbours (all but the off-screen border).
+    let smooth_adjacency = Adjacency::build(&smooth);
+    let open = smooth
+        .polygons
+        .iter()
+        .filter(|p| p.surface == 0)
+        .flat_map(|p| (0..3).map(move |e| (p.id, e)))
+        .filter(|&(id, e)| smooth_adjacency.neighbour(id, e).is_none())
+        .count();
+    let (nx, ny) = bench::field_grid(w, h);
+    assert_eq!(open, 2 * (nx + ny) as usize);
 }
 
 #[test]

@@ -28,6 +28,7 @@ const NAMES: [&str; 19] = [
     "coplanar-decals",
     "horizontal-edge",
     "mesh-field",
+    "faceted-field",
     "layers-20k",
 ];
 

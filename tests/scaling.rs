@@ -13,7 +13,7 @@ use prefilter::lab::scaling::{
 };
 use prefilter::raster::Method;
 use prefilter::scene::Scene;
-use prefilter::scene::patterns::bench;
+use prefilter::scene::patterns::bench::{self, FieldSurface};
 use proptest::prelude::*;
 use serde_json::Value;
 
@@ -65,8 +65,13 @@ proptest! {
 #[test]
 fn scaling_scenes_have_the_triangles_asked_for() {
     for (w, h) in [(1920, 1080), (320, 180), (1000, 300), (512, 512)] {
-        for n in [1_000.0, 4_000.0, 30_000.0, 250_000.0] {
-            let scene = scaling_scene(w, h, n);
+        for (n, surface) in [
+            (1_000.0, FieldSurface::Smooth),
+            (4_000.0, FieldSurface::Faceted),
+            (30_000.0, FieldSurface::Smooth),
+            (250_000.0, FieldSurface::Faceted),
+        ] {
+            let scene = scaling_scene(w, h, n, surface);
             let got = triangles(&scene) as f64;
             assert!(
                 (got / n - 1.0).abs() < 0.04,
@@ -78,11 +83,11 @@ fn scaling_scenes_have_the_triangles_asked_for() {
         }
     }
     // A million at 1080p: cells of about 2 px², still within a few per cent.
-    let got = triangles(&scaling_scene(1920, 1080, 1e6)) as f64;
+    let got = triangles(&scaling_scene(1920, 1080, 1e6, FieldSurface::Smooth)) as f64;
     assert!((got / 1e6 - 1.0).abs() < 0.01, "{got}");
     // Too few for the field: the objects alone.
     assert_eq!(
-        triangles(&scaling_scene(64, 64, 10.0)),
+        triangles(&scaling_scene(64, 64, 10.0, FieldSurface::Smooth)),
         OBJECT_TRIANGLES as usize
     );
 }
@@ -95,6 +100,8 @@ fn mesh_field_is_mesh_field_with_its_own_density() {
         let a = format!("{:?}", bench::mesh_field(w, h, 0.7));
         let b = format!("{:?}", bench::mesh_field_with(w, h, n, 0.7));
         assert!(a == b, "{w}x{h}");
+        let faceted = bench::field_scene(w, h, n, 0.7, FieldSurface::Faceted);
+        assert!(format!("{:?}", bench::faceted_field(w, h, 0.7)) == format!("{faceted:?}"));
     }
     assert_eq!(bench::field_triangles(1920, 1080), bench::FIELD_TRIANGLES);
 }

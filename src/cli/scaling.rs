@@ -10,6 +10,7 @@ use prefilter::lab::manifest::RunOutcome;
 use prefilter::lab::scaling::{self, DEFAULT_SCALING_METHODS, ScalingOptions};
 use prefilter::output::check_output_folder;
 use prefilter::raster::Method;
+use prefilter::scene::patterns::bench::FieldSurface;
 
 use super::args::Size;
 use super::merge::RunArgs;
@@ -45,6 +46,15 @@ impl FromStr for Count {
     }
 }
 
+/// The height field's shading.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Surface {
+    /// `mesh-field`: smooth, on shared vertices.
+    Smooth,
+    /// `faceted-field`: one colour per face, every edge a crease.
+    Faceted,
+}
+
 /// Which studies to run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Studies {
@@ -73,6 +83,9 @@ pub struct ScalingArgs {
     /// Triangles per pixel of the resolution study (default mesh-field's, about 0.0965).
     #[arg(long)]
     pub density: Option<f64>,
+    /// The height field: smooth (mesh-field) or faceted (faceted-field).
+    #[arg(long, value_enum, default_value_t = Surface::Smooth)]
+    pub surface: Surface,
     /// Which studies to run.
     #[arg(long, value_enum, default_value_t = Studies::Both)]
     pub study: Studies,
@@ -120,6 +133,10 @@ fn options(args: &ScalingArgs) -> Result<ScalingOptions, Box<dyn std::error::Err
         ScalingOptions::full(methods)
     };
     o.filter = args.filter;
+    o.surface = match args.surface {
+        Surface::Smooth => FieldSurface::Smooth,
+        Surface::Faceted => FieldSurface::Faceted,
+    };
     if let Some(t) = &args.triangles {
         o.triangles = t.iter().map(|c| c.0).collect();
     }

@@ -2,8 +2,9 @@
 //! per pixel against triangle count … and against resolution, per method, drawn as charts with
 //! the measured growth exponent in the legend").
 //!
-//! Two studies on `mesh-field`-like scenes ([`bench::mesh_field_with`]: the same landscape and
-//! floating objects at any number of triangles):
+//! Two studies on `mesh-field`-like scenes ([`bench::field_scene`]: the same landscape and
+//! floating objects at any number of triangles, the field smooth as `mesh-field` or faceted as
+//! `faceted-field`, [`ScalingOptions::surface`]):
 //! - **triangles**: a fixed image size, the triangle count varied (default 1k … 1M at
 //!   1920 × 1080);
 //! - **resolution**: a fixed density of triangles per pixel (default `mesh-field`'s own), the
@@ -30,7 +31,7 @@ use crate::geometry::{ScreenScene, project};
 use crate::raster::point::plain_zbuffer_bytes;
 use crate::raster::{Method, check_image_size};
 use crate::scene::Scene;
-use crate::scene::patterns::bench;
+use crate::scene::patterns::bench::{self, FieldSurface};
 
 use super::chart::{Chart, Series};
 use super::manifest::{
@@ -79,9 +80,17 @@ pub fn default_density() -> f64 {
 /// The scene of the study: [`bench::mesh_field_with`] at `t = 0` with about `triangles`
 /// triangles in all — the floating objects' [`OBJECT_TRIANGLES`] included, the height field
 /// the rest (none when fewer are asked).
-pub fn scaling_scene(width: u32, height: u32, triangles: f64) -> Scene {
+pub fn scaling_scene(width: u32, height: u32, triangles: f64, surface: FieldSurface) -> Scene {
     let field = (triangles - OBJECT_TRIANGLES as f64).max(0.0);
-    bench::mesh_field_with(width, height, field, 0.0)
+    bench::field_scene(width, height, field, 0.0, surface)
+}
+
+/// The built-in scene a study on `surface` is like.
+fn surface_name(surface: FieldSurface) -> &'static str {
+    match surface {
+        FieldSurface::Smooth => "mesh-field",
+        FieldSurface::Faceted => "faceted-field",
+    }
 }
 
 /// Which of the two studies a row belongs to.
@@ -134,6 +143,9 @@ pub struct ScalingOptions {
     pub sizes: Vec<(u32, u32)>,
     /// Triangles per pixel of the resolution study.
     pub density: f64,
+    /// The height field's shading: smooth (`mesh-field`, the default) or faceted
+    /// (`faceted-field`, every edge a crease).
+    pub surface: FieldSurface,
     /// Timed renders per measurement (the median is reported).
     pub repeats: usize,
 }
@@ -149,6 +161,7 @@ impl ScalingOptions {
             triangles_size: DEFAULT_TRIANGLES_SIZE,
             sizes: DEFAULT_SIZES.to_vec(),
             density: default_density(),
+            surface: FieldSurface::Smooth,
             repeats: DEFAULT_SCALING_REPEATS,
         }
     }
@@ -354,6 +367,8 @@ pub struct ScalingResult {
     pub shard: Shard,
     pub triangles_size: (u32, u32),
     pub density: f64,
+    /// `mesh-field` or `faceted-field`: the scene the study's scenes are like.
+    pub like: String,
     pub methods: Vec<String>,
     pub rows: Vec<ScalingRow>,
     pub fits: Vec<ScalingFit>,
@@ -370,6 +385,8 @@ pub struct ScalingGrid {
     pub points: Vec<(Study, u32, u32, f64)>,
     pub triangles_size: (u32, u32),
     pub density: f64,
+    /// `mesh-field` or `faceted-field`: the scene the study's scenes are like.
+    pub like: String,
     pub repeats: usize,
 }
 
@@ -382,6 +399,7 @@ impl ScalingGrid {
             points: options.points(),
             triangles_size: options.triangles_size,
             density: options.density,
+            like: surface_name(options.surface).to_string(),
             repeats: options.repeats.max(1),
         }
     }
@@ -454,7 +472,7 @@ pub fn measure_pending(
     // One small untimed render first, so that no timed one pays for starting the threads.
     time_renders(
         &Method::Point,
-        &project(&scaling_scene(32, 32, 64.0), 32, 32),
+        &project(&scaling_scene(32, 32, 64.0, options.surface), 32, 32),
         filter,
         1,
     )?;
@@ -469,7 +487,7 @@ pub fn measure_pending(
         }
         let where_ = format!("{} {w}x{h} {} triangles", study.name(), sig3(asked));
         progress.set_message(format!("{where_}: building"));
-        let screen = project(&scaling_scene(w, h, asked), w, h);
+        let screen = project(&scaling_scene(w, h, asked, options.surface), w, h);
         for m in methods {
             progress.set_message(format!("{where_}: {}", short_spec(&m.spec())));
             sink(row(study, m, &screen, filter, asked, repeats)?)?;
@@ -633,6 +651,7 @@ impl ScalingResult {
             shard,
             triangles_size: grid.triangles_size,
             density: grid.density,
+            like: grid.like.clone(),
             methods: grid.methods.clone(),
             rows,
             fits,
@@ -871,7 +890,8 @@ impl ScalingResult {
             ));
         }
         let mut out = format!(
-            "mesh-field-like scenes, filter {}, median of {} render(s), {}; {}",
+            "{}-like scenes, filter {}, median of {} render(s), {}; {}",
+            self.like,
             self.filter,
             self.repeats,
             self.threads_text(),
@@ -996,8 +1016,9 @@ impl ScalingResult {
                 let per_host = stem == "time" && self.hosts.len() > 1;
                 let chart = Chart {
                     title: format!(
-                        "{} vs {x_stem}: mesh-field-like, {}, {}",
+                        "{} vs {x_stem}: {}-like, {}, {}",
                         stem.replace('-', " "),
+                        self.like,
                         self.filter,
                         self.threads_text()
                     ),

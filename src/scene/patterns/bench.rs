@@ -1,4 +1,4 @@
-//! Benchmark scenes at the scale users render (issue 9), where Crow's filtering tiler has to
+//! Benchmark scenes at the scale users render, where Crow's filtering tiler has to
 //! earn its keep against the conventional one: "the filtering tiler … takes from two to five
 //! times as long" (Crow 1977, "Improving the Display"). Both are deterministic (a fixed hash,
 //! no `rand`), both scale with the image, and both face the camera everywhere (orthographic
@@ -9,6 +9,8 @@
 //!   at 1920 × 1080 (shared vertex indices: only its silhouettes against the floating objects
 //!   are edges to filter), plus [`FIELD_OBJECTS`] small faceted pyramids floating in front;
 //!   [`mesh_field_with`] builds it with any number of triangles (the scaling study's scenes).
+//! - [`faceted_field`]: the same landscape flat-shaded, one colour per face, so every edge of
+//!   its 200 000 triangles is a crease to filter (low-poly art, CAD facets, terrain).
 //! - [`layers_20k`]: 20 000 flat triangles 3–40 px across at 1024 × 1024, each its own
 //!   surface at its own depth: the worst case for a depth buffer with coverage records, every
 //!   edge a surface edge and many pixels several layers deep.
@@ -108,12 +110,46 @@ pub fn mesh_field(width: u32, height_px: u32, t: f64) -> Scene {
     mesh_field_with(width, height_px, field_triangles(width, height_px), t)
 }
 
+/// How the height field of [`field_scene`] is shaded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FieldSurface {
+    /// Gouraud: shared vertex indices, the surface's analytic normals and a colour per vertex
+    /// (`mesh-field`): only silhouettes and surface edges are edges to filter.
+    Smooth,
+    /// Flat: each triangle its own three vertices of one colour (the colour of its mean
+    /// height, lit with its face normal), as in low-poly art, CAD facets and terrain
+    /// (`faceted-field`): every edge is a crease.
+    Faceted,
+}
+
 /// A `mesh-field`-like scene whose height field has about `triangles` triangles (a
 /// [`field_grid_with`] grid) instead of [`mesh_field`]'s density: the same landscape, lighting
 /// and floating objects ([`FIELD_OBJECTS`] × [`PYRAMID_SIDES`] triangles on top of the
 /// field's), only finer or coarser — the scene of the lab's scaling study
 /// ([`crate::lab::scaling`]). Fewer triangles than the margin needs leave the field empty.
+///
+/// It is [`field_scene`] with a [`FieldSurface::Smooth`] surface.
 pub fn mesh_field_with(width: u32, height_px: u32, triangles: f64, t: f64) -> Scene {
+    field_scene(width, height_px, triangles, t, FieldSurface::Smooth)
+}
+
+/// `faceted-field`: [`mesh_field`]'s landscape and floating objects with a
+/// [`FieldSurface::Faceted`] height field, one colour per face, so every edge of the field is
+/// a crease. `t` drifts the waves.
+pub fn faceted_field(width: u32, height_px: u32, t: f64) -> Scene {
+    let triangles = field_triangles(width, height_px);
+    field_scene(width, height_px, triangles, t, FieldSurface::Faceted)
+}
+
+/// The field scenes: a height field of about `triangles` triangles (a [`field_grid_with`]
+/// grid) shaded as `surface` says, and the floating objects in front.
+pub fn field_scene(
+    width: u32,
+    height_px: u32,
+    triangles: f64,
+    t: f64,
+    surface: FieldSurface,
+) -> Scene {
     let mut scene = flat_scene(width, height_px, Vec3::new(0.02, 0.03, 0.05));
     let (w, h) = (f64::from(width), f64::from(height_px));
     let (nx, ny) = field_grid_with(width, height_px, triangles);
@@ -133,6 +169,7 @@ pub fn mesh_field_with(width: u32, height_px: u32, triangles: f64, t: f64) -> Sc
         let low = DVec3::new(0.18, 0.38, 0.12);
         let high = DVec3::new(0.78, 0.74, 0.66);
         let mut normals = Vec::with_capacity(((nx + 1) * (ny + 1)) as usize);
+        let mut heights = Vec::with_capacity(normals.capacity());
         for j in 0..=ny {
             for i in 0..=nx {
                 let p = (DVec2::new(f64::from(i), f64::from(j)) - m) * cell;
@@ -143,6 +180,7 @@ pub fn mesh_field_with(width: u32, height_px: u32, triangles: f64, t: f64) -> Sc
                 let dzdx = -k * grad.x / fw;
                 let dzdy = k * grad.y / fh;
                 normals.push(DVec3::new(-dzdx, -dzdy, 1.0).normalize().as_vec3());
+                heights.push(hv);
                 let color = low.lerp(high, 0.5 * (hv + 1.0)).as_vec3();
                 mesh.push_colored_vertex(
                     pixel_to_world(width, height_px, p, z_mid + z_half * hv),
@@ -150,9 +188,26 @@ pub fn mesh_field_with(width: u32, height_px: u32, triangles: f64, t: f64) -> Sc
                 );
             }
         }
-        mesh.normals = Some(normals);
         // Counter-clockwise seen from the camera (see the tessellated plane).
         push_grid_triangles(&mut mesh, 0, nx, ny);
+        match surface {
+            FieldSurface::Smooth => mesh.normals = Some(normals),
+            FieldSurface::Faceted => {
+                // Each face its own vertices, coloured by its mean height; no normals, so the
+                // face normal lights it.
+                let grid = std::mem::replace(&mut mesh, Mesh::new(0));
+                for face in grid.polygons() {
+                    let mean =
+                        face.iter().map(|&v| heights[v as usize]).sum::<f64>() / face.len() as f64;
+                    let color = low.lerp(high, 0.5 * (mean + 1.0)).as_vec3();
+                    let corners: Vec<u32> = face
+                        .iter()
+                        .map(|&v| mesh.push_colored_vertex(grid.positions[v as usize], color))
+                        .collect();
+                    mesh.push_polygon(&corners);
+                }
+            }
+        }
     }
     scene.meshes.push(mesh);
 

@@ -167,6 +167,13 @@ static PATTERNS: &[Pattern] = &[
         build: bench::mesh_field,
     },
     Pattern {
+        name: "faceted-field",
+        summary: "benchmark: the mesh-field landscape flat-shaded, one colour per face, so \
+                  every edge of its 200,000 triangles is a crease; t drifts the waves",
+        default_size: bench::FIELD_SIZE,
+        build: bench::faceted_field,
+    },
+    Pattern {
         name: "layers-20k",
         summary: "benchmark: 20,000 flat triangles 3-40 px across, each its own surface at \
                   its own depth; t moves them",
