@@ -11,6 +11,10 @@
 //! draw (fragments) and resolve, on `mesh-field`, `faceted-field`, `layers-20k` and the
 //! Crow pattern at 1024².
 //!
+//! Scenes are projected with their adjacent-polygon list prepared once
+//! (`project_prepared`), as the CLI and the lab render them; `prepare/<scene>` times that
+//! preparation on its own.
+//!
 //! Kept short so that `cargo bench` ends in a few minutes on 2 cores: 10 samples of one
 //! iteration each (flat sampling), 1 s warm-up, 3 s measurement (scanline, about 1.4 s a
 //! render on `mesh-field`, takes its ten samples however long they last).
@@ -20,7 +24,7 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, SamplingMode, criterion_group, criterion_main};
 use prefilter::filter::Filter;
-use prefilter::geometry::{ScreenScene, project};
+use prefilter::geometry::{SceneAdjacency, ScreenScene, project_prepared};
 use prefilter::raster::Method;
 use prefilter::scene::patterns;
 
@@ -38,9 +42,11 @@ const METHODS: [&str; 5] = ["point", "supersample/4", "records", "scanline", "pr
 /// Phases of the records method.
 const RECORD_PHASES: [&str; 5] = ["tag+samples", "cull", "count", "draw", "resolve"];
 
+/// The scene projected with its adjacent-polygon list prepared, as the CLI and the lab do:
+/// every iteration reuses it.
 fn screen(name: &str, w: u32, h: u32) -> ScreenScene {
     let p = patterns::find(name).expect("built-in scene");
-    project(&(p.build)(w, h, 0.0), w, h)
+    project_prepared(&(p.build)(w, h, 0.0), w, h, true)
 }
 
 fn configure<'a>(
@@ -95,10 +101,22 @@ fn record_stages(c: &mut Criterion) {
     }
 }
 
+/// The scenes' `prepare` phase: the adjacent-polygon list of their meshes, built once per scene.
+fn prepare(c: &mut Criterion) {
+    let mut g = configure(c, "prepare");
+    for (name, w, h) in &SCENES[..3] {
+        let scene = (patterns::find(name).expect("built-in scene").build)(*w, *h, 0.0);
+        g.bench_function(BenchmarkId::from_parameter(name), |b| {
+            b.iter(|| SceneAdjacency::build(&scene))
+        });
+    }
+    g.finish();
+}
+
 // No plots: criterion's plotters backend needs a system font, which CI machines may lack.
 criterion_group! {
     name = benches;
     config = Criterion::default().without_plots();
-    targets = methods, record_stages
+    targets = methods, record_stages, prepare
 }
 criterion_main!(benches);

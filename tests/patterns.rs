@@ -9,7 +9,7 @@ use prefilter::geometry::clip::{intersect, is_convex, rect, signed_area, subtrac
 use prefilter::scene::patterns::{self, CHORD_ERROR_PX, Pattern};
 use prefilter::scene::{Mesh, Projection, Scene};
 
-const NAMES: [&str; 19] = [
+const NAMES: [&str; 21] = [
     "crow-parabolas",
     "slender-triangle",
     "picket-fence",
@@ -22,6 +22,7 @@ const NAMES: [&str; 19] = [
     "behind-edge",
     "interpenetrating",
     "deep-stack",
+    "deep-overlap",
     "crease-mesh",
     "gouraud-ramps",
     "cyclic-overlap",
@@ -257,6 +258,72 @@ fn find_knows_every_name_and_nothing_else() {
         assert!(patterns::find(bad).is_none(), "{bad}");
     }
     assert!(patterns::all().iter().all(|p| !p.summary.is_empty()));
+}
+
+#[test]
+fn deep_overlap_stacks_n_jittered_triangles_whose_depth_order_shuffles_over_time() {
+    use prefilter::scene::patterns::stress::{DEEP_OVERLAP_JITTER_PX, deep_overlap_with};
+    use prefilter::scene::source::SceneSource;
+    let (w, h) = (64, 64);
+    let order = |t: f64| {
+        let scene = deep_overlap_with(w, h, t, 300);
+        assert_eq!(scene.meshes.len(), 300);
+        let mut depths: Vec<(f64, usize)> = Vec::new();
+        for (k, mesh) in scene.meshes.iter().enumerate() {
+            assert_eq!(mesh.polygon_count(), 1);
+            let pts: Vec<(DVec2, f64)> = mesh
+                .positions
+                .iter()
+                .map(|&v| to_pixel(&scene, v))
+                .collect();
+            // Flat, and each corner within the jitter of the stack's corner.
+            assert!(pts.iter().all(|p| (p.1 - pts[0].1).abs() < 1e-6));
+            let corners = [(0.08, 0.1), (0.94, 0.28), (0.3, 0.93)];
+            for (u, v) in corners {
+                let c = DVec2::new(u * 64.0, v * 64.0);
+                let near = pts
+                    .iter()
+                    .any(|p| (p.0 - c).abs().max_element() <= DEEP_OVERLAP_JITTER_PX + 1e-4);
+                assert!(near, "{k}: no corner near {c}");
+            }
+            let color = scene.materials[mesh.material].base_color;
+            assert!(color.max_element() < 1.0 && color.min_element() > 0.0);
+            depths.push((pts[0].1, k));
+        }
+        depths.sort_by(|a, b| a.0.total_cmp(&b.0));
+        assert!(
+            depths.windows(2).all(|d| d[0].0 < d[1].0),
+            "depths not distinct at t = {t}"
+        );
+        depths.into_iter().map(|(_, k)| k).collect::<Vec<_>>()
+    };
+    let (first, later) = (order(0.0), order(2.0));
+    assert_ne!(first, later, "t does not shuffle the order");
+    // The default scene is the size parameter's default; `NAME:N` sets it.
+    let source = SceneSource::parse("deep-overlap:300").unwrap();
+    assert_eq!(source.name(), "deep-overlap:300");
+    let loaded = source
+        .load(
+            Some((w, h)),
+            0.0,
+            &prefilter::scene::gltf::LoadOptions::DEFAULT,
+        )
+        .unwrap();
+    assert_eq!(loaded.meshes.len(), 300);
+    let default = build("deep-overlap", (w, h), 0.0);
+    assert_eq!(
+        default.meshes.len(),
+        patterns::stress::DEEP_OVERLAP_LAYERS as usize
+    );
+    for bad in [
+        "deep-overlap:0",
+        "deep-overlap:x",
+        "deep-overlap:",
+        "siemens-star:3",
+    ] {
+        let err = SceneSource::parse(bad).expect_err(bad).to_string();
+        assert!(err.contains(bad), "{err}");
+    }
 }
 
 /// The x-intervals where the white bands of a flat scene cross pixel row `y`, left to right.

@@ -20,7 +20,7 @@ use super::sweep::{progress_bar, shard_note};
 #[derive(clap::Args, Debug)]
 pub struct AnimateArgs {
     /// A built-in scene (animated ones: slender-triangle, picket-fence, small-objects,
-    /// horizontal-edge, siemens-star, rounded-cube, rounded-cube-far).
+    /// horizontal-edge, siemens-star, rounded-cube, rounded-cube-far, deep-overlap[:N]).
     pub scene: String,
     /// Frames, rendered at t = 0, step, 2·step, … (at least 2).
     #[arg(long, value_name = "N", default_value_t = 32)]

@@ -95,7 +95,7 @@ impl GltfArgs {
     /// Refuses `--scene` and `--camera` for a built-in scene, which has one of each.
     pub fn check_applies_to(&self, source: &SceneSource) -> Result<(), String> {
         match (source, self.scene, self.camera) {
-            (SceneSource::Builtin(p), Some(_), _) | (SceneSource::Builtin(p), _, Some(_)) => {
+            (SceneSource::Builtin(p, _), Some(_), _) | (SceneSource::Builtin(p, _), _, Some(_)) => {
                 Err(format!(
                     "--scene and --camera choose within a glTF file; {} is a built-in scene",
                     p.name

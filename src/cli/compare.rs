@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use prefilter::geometry::project;
+use prefilter::geometry::project_prepared;
 use prefilter::lab::{self, DEFAULT_METHODS, compare::CompareOptions};
 use prefilter::output::check_output_folder;
 use prefilter::raster::Method;
@@ -68,7 +68,8 @@ pub fn run(args: CompareArgs) -> Result<(), Box<dyn std::error::Error>> {
     check_output_folder(&dir)?;
     let scene = source.load(args.view.size(), args.view.time, &args.gltf.options())?;
     prefilter::raster::check_image_size(scene.width, scene.height)?;
-    let screen = project(&scene, scene.width, scene.height);
+    let (w, h) = (scene.width, scene.height);
+    let screen = project_prepared(&scene, w, h, methods.iter().any(Method::uses_adjacency));
     let options = CompareOptions {
         methods,
         filter: args.view.filter,

@@ -4,10 +4,10 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use prefilter::geometry::project;
+use prefilter::geometry::project_prepared;
 use prefilter::imaging::encode::{IMAGE_EXTENSIONS, TransferCurve, stage_image};
 use prefilter::output::{AtomicFile, check_output};
-use prefilter::raster::Method;
+use prefilter::raster::{Method, Phase};
 use prefilter::scene::source::SceneSource;
 
 use super::args::{GltfArgs, SceneArgs};
@@ -112,11 +112,24 @@ pub fn run(args: RenderArgs) -> Result<(), Box<dyn std::error::Error>> {
     }
     let scene = source.load(size, args.view.time, &args.gltf.options())?;
     prefilter::raster::check_image_size(scene.width, scene.height)?;
-    let screen = project(&scene, scene.width, scene.height);
+    let (w, h) = (scene.width, scene.height);
+    let screen = project_prepared(&scene, w, h, method.uses_adjacency());
     method.validate(&screen)?;
     let start = Instant::now();
-    let rendered = method.render(&screen, args.view.filter)?;
-    let elapsed = start.elapsed();
+    let mut rendered = method.render(&screen, args.view.filter)?;
+    let mut elapsed = start.elapsed();
+    // The scene's adjacency, prepared once, is part of a single frame's cost.
+    if let Some(adjacency) = &screen.adjacency {
+        let time = adjacency.prepare_time;
+        rendered.stats.phases.insert(
+            0,
+            Phase {
+                name: "prepare",
+                time,
+            },
+        );
+        elapsed += time;
+    }
     // Both files are written in full before either replaces an earlier one: a failure of
     // either (a full disk) leaves both as they were.
     let image = stage_image(&rendered.image, &output, args.transfer)?;

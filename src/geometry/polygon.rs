@@ -10,8 +10,11 @@
 //! - all coordinates are finite; depth `z` is in `[0, 1]`, smaller nearer;
 //! - `z` and the colour are affine functions of `(x, y)` over the polygon (stored as planes).
 
+use std::sync::Arc;
+
 use glam::{DVec2, Vec3};
 
+use super::adjacency::SceneAdjacency;
 use crate::scene::Rgb;
 
 /// Stable polygon id: its index in [`ScreenScene::polygons`], assigned in scene order
@@ -244,6 +247,11 @@ pub struct ScreenScene {
     /// Polygons; `polygons[k].id == k`.
     pub polygons: Vec<ScreenPolygon>,
     pub stats: ProjectionStats,
+    /// The adjacent-polygon list of the scene this was projected from, prepared once
+    /// ([`SceneAdjacency::build`]) and shared by every frame and render of that scene; `None`
+    /// builds the list from the screen vertices at each render
+    /// ([`Adjacency::of`](super::adjacency::Adjacency::of)).
+    pub adjacency: Option<Arc<SceneAdjacency>>,
 }
 
 impl ScreenScene {
@@ -255,7 +263,14 @@ impl ScreenScene {
             background,
             polygons: Vec::new(),
             stats: ProjectionStats::default(),
+            adjacency: None,
         }
+    }
+
+    /// The scene with the prepared adjacent-polygon list of the scene it was projected from.
+    pub fn with_adjacency(mut self, adjacency: Arc<SceneAdjacency>) -> Self {
+        self.adjacency = Some(adjacency);
+        self
     }
 
     /// Number of pixels.

@@ -19,6 +19,7 @@
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::Instant;
 
 use image::codecs::gif::{GifEncoder, Repeat};
@@ -27,7 +28,7 @@ use indicatif::ProgressBar;
 use serde::{Deserialize, Serialize};
 
 use crate::filter::Filter;
-use crate::geometry::{ScreenScene, project};
+use crate::geometry::{SceneAdjacency, ScreenScene, project};
 use crate::imaging::LinearImage;
 use crate::imaging::encode::{TransferCurve, read_image, to_rgb8, write_image};
 use crate::imaging::font::{draw_text, text_height};
@@ -298,17 +299,29 @@ fn frame_times(options: &AnimateOptions) -> Vec<f64> {
         .collect()
 }
 
-/// Loads `source` at each of `times` and projects it.
+/// Loads `source` at each of `times` and projects it. The scene's adjacent-polygon list is
+/// prepared once, from the first frame, and reused by every frame whose meshes it fits
+/// ([`SceneAdjacency::fits`]); a frame with other meshes prepares its own.
 fn load_screens(
     source: &SceneSource,
     options: &AnimateOptions,
     times: &[f64],
 ) -> Result<Vec<ScreenScene>, LabError> {
+    let adjacency = options.methods.iter().any(Method::uses_adjacency);
+    let mut prepared: Option<Arc<SceneAdjacency>> = None;
     let mut screens = Vec::with_capacity(times.len());
     for &t in times {
         let scene = source.load(options.size, t, &LoadOptions::DEFAULT)?;
         crate::raster::check_image_size(scene.width, scene.height)?;
-        screens.push(project(&scene, scene.width, scene.height));
+        let screen = project(&scene, scene.width, scene.height);
+        screens.push(if adjacency {
+            let reused = prepared.as_ref().filter(|p| p.fits(&scene)).cloned();
+            let list = reused.unwrap_or_else(|| Arc::new(SceneAdjacency::build(&scene)));
+            prepared = Some(list.clone());
+            screen.with_adjacency(list)
+        } else {
+            screen
+        });
     }
     Ok(screens)
 }

@@ -53,6 +53,12 @@ pub struct Comparison {
     pub point_listed: bool,
     /// `point`'s median time, seconds: the baseline of `time_vs_point`.
     pub point_median_s: f64,
+    /// The scene's `prepare` phase, seconds: its adjacent-polygon list, built once and shared
+    /// by every round of the methods that read it ([`Method::uses_adjacency`]); `None` when
+    /// the scene came without one (each render then builds its own).
+    pub prepare_s: Option<f64>,
+    /// The specs of the methods that read the adjacency.
+    pub prepared_for: Vec<String>,
     /// The methods' rows in the order asked for, then the reference's.
     pub rows: Vec<Measurement>,
     /// The enlarged region ([`interest_crop`]).
@@ -139,6 +145,16 @@ pub fn compare(
         height: screen.height,
         point_listed,
         point_median_s,
+        prepare_s: screen
+            .adjacency
+            .as_ref()
+            .map(|a| a.prepare_time.as_secs_f64()),
+        prepared_for: options
+            .methods
+            .iter()
+            .filter(|m| m.uses_adjacency())
+            .map(|m| m.spec())
+            .collect(),
         rows,
         crop: interest_crop(&ref_image, screen, side),
         images,
@@ -385,6 +401,19 @@ impl Comparison {
             }
         );
         out.push_str(&wrap(&footer, TABLE_WIDTH));
+        if let Some(prepare) = self.prepare_s {
+            let line = format!(
+                "prepare: {} ms, the scene's adjacent-polygon list, built once for every round \
+                 of {}; a single frame costs the method's time plus this",
+                sig3(prepare * 1e3),
+                if self.prepared_for.is_empty() {
+                    "no method listed".to_string()
+                } else {
+                    self.prepared_for.join(", ")
+                }
+            );
+            out.push_str(&wrap(&line, TABLE_WIDTH));
+        }
         out
     }
 

@@ -1,8 +1,9 @@
 //! The failure gallery: every method on every scene built to make some method fail — the
 //! depth-buffer cases of Crow's §"hidden surfaces" (`behind-edge`, `interpenetrating`,
-//! `cyclic-overlap`, `deep-stack`), seams between shared edges (`tessellated-plane`), the
-//! slender triangle of Fig. 15, the small objects of Fig. 13, the picket fence past Nyquist
-//! and colour ramps across slender polygons (`gouraud-ramps`, shading) — on one page: a PNG of stacked contact sheets (one per scene, as in
+//! `cyclic-overlap`, `deep-stack`, `deep-overlap`), seams between shared edges
+//! (`tessellated-plane`), the slender triangle of Fig. 15, the small objects of Fig. 13, the
+//! picket fence past Nyquist and colour ramps across slender polygons (`gouraud-ramps`,
+//! shading) — on one page: a PNG of stacked contact sheets (one per scene, as in
 //! [`super::compare`]) and a markdown report with each method's error figures, plus the
 //! [continuity](super::continuity) figure of each method on the slender triangle.
 
@@ -11,7 +12,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use crate::filter::Filter;
-use crate::geometry::project;
+use crate::geometry::project_prepared;
 use crate::imaging::LinearImage;
 use crate::imaging::encode::write_image;
 use crate::imaging::font::{draw_text, text_height};
@@ -30,6 +31,7 @@ pub const FAILURE_SCENES: &[&str] = &[
     "interpenetrating",
     "cyclic-overlap",
     "deep-stack",
+    "deep-overlap",
     "tessellated-plane",
     "slender-triangle",
     "small-objects",
@@ -72,7 +74,12 @@ pub fn gallery(options: &GalleryOptions) -> Result<Gallery, LabError> {
     for &name in FAILURE_SCENES {
         let source = SceneSource::parse(name)?;
         let scene = source.load(Some((w, h)), 0.0, &LoadOptions::DEFAULT)?;
-        let screen = project(&scene, w, h);
+        let screen = project_prepared(
+            &scene,
+            w,
+            h,
+            options.methods.iter().any(Method::uses_adjacency),
+        );
         comparisons.push(compare(name, &screen, &compare_options)?);
         if name == "slender-triangle" {
             slender = Some(screen);

@@ -27,7 +27,7 @@ use indicatif::ProgressBar;
 use serde::{Deserialize, Serialize};
 
 use crate::filter::Filter;
-use crate::geometry::{ScreenScene, project};
+use crate::geometry::{ScreenScene, project, project_prepared};
 use crate::raster::point::plain_zbuffer_bytes;
 use crate::raster::{Method, check_image_size};
 use crate::scene::Scene;
@@ -229,9 +229,13 @@ pub struct ScalingRow {
     /// Triangles of the projected scene.
     pub triangles: u64,
     pub repeats: usize,
-    /// Median wall time of a render, seconds.
+    /// Median wall time of a render, seconds (the scene's `prepare` apart).
     #[serde(with = "super::json_float")]
     pub time_median_s: f64,
+    /// The scene's `prepare` phase, seconds: its adjacent-polygon list, built once for every
+    /// render of the methods that read it (0 for the others).
+    #[serde(with = "super::json_float")]
+    pub prepare_s: f64,
     #[serde(with = "super::json_float")]
     pub time_min_s: f64,
     #[serde(with = "super::json_float")]
@@ -487,7 +491,9 @@ pub fn measure_pending(
         }
         let where_ = format!("{} {w}x{h} {} triangles", study.name(), sig3(asked));
         progress.set_message(format!("{where_}: building"));
-        let screen = project(&scaling_scene(w, h, asked, options.surface), w, h);
+        let scene = scaling_scene(w, h, asked, options.surface);
+        let adjacency = options.methods.iter().any(Method::uses_adjacency);
+        let screen = project_prepared(&scene, w, h, adjacency);
         for m in methods {
             progress.set_message(format!("{where_}: {}", short_spec(&m.spec())));
             sink(row(study, m, &screen, filter, asked, repeats)?)?;
@@ -589,6 +595,10 @@ fn row(
         triangles: screen.polygons.len() as u64,
         repeats: times.len(),
         time_median_s: median,
+        prepare_s: match &screen.adjacency {
+            Some(a) if method.uses_adjacency() => a.prepare_time.as_secs_f64(),
+            _ => 0.0,
+        },
         time_min_s: min,
         time_max_s: max,
         ns_per_pixel: median * 1e9 / pixels as f64,

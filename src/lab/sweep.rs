@@ -23,7 +23,7 @@ use indicatif::ProgressBar;
 use serde::{Deserialize, Serialize};
 
 use crate::filter::Filter;
-use crate::geometry::project;
+use crate::geometry::project_prepared;
 use crate::imaging::LinearImage;
 use crate::raster::Method;
 use crate::scene::gltf::LoadOptions;
@@ -369,7 +369,12 @@ pub fn measure_pending(
         }
         let source = SceneSource::parse(arg)?;
         let scene = source.load(Some((w, h)), 0.0, &LoadOptions::DEFAULT)?;
-        let screen = project(&scene, w, h);
+        let screen = project_prepared(
+            &scene,
+            w,
+            h,
+            options.methods.iter().any(Method::uses_adjacency),
+        );
         for &filter in &options.filters {
             let fname = filter.name();
             if !methods.iter().any(|m| wanted(fname, m)) {

@@ -375,4 +375,16 @@ impl Method {
     pub fn label(&self) -> String {
         self.renderer().label()
     }
+
+    /// Whether the method reads the adjacent-polygon list (records with tagging, priority
+    /// with adjacency): a scene prepared once for it
+    /// ([`SceneAdjacency`](crate::geometry::adjacency::SceneAdjacency)) saves each render the
+    /// list's build.
+    pub fn uses_adjacency(&self) -> bool {
+        match self {
+            Method::Records(o) => o.tagging,
+            Method::Priority(o) => o.adjacency,
+            _ => false,
+        }
+    }
 }

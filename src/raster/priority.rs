@@ -113,7 +113,7 @@ impl PriorityOptions {
         let r = filter.radius();
         let tags = self.adjacency.then(|| {
             stats.time("tag", || {
-                Tags::build(scene, &Adjacency::build(scene), r, &TagOptions::DEFAULT)
+                Tags::build(scene, &Adjacency::of(scene), r, &TagOptions::DEFAULT)
             })
         });
         let bins = stats.time("sort", || {

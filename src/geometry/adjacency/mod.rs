@@ -23,9 +23,13 @@
 //! polygons. [`Adjacency::build_naive`] is the plain twin (std's hash map of values, one sort
 //! of all edge tuples) that the tests hold it to: the two are equal.
 
+mod scene;
+
 use std::collections::HashMap;
 
 use super::{PolygonId, ScreenScene, ScreenVertex};
+
+pub use scene::SceneAdjacency;
 
 /// No polygon across this edge.
 pub const NO_NEIGHBOUR: PolygonId = PolygonId::MAX;
@@ -144,6 +148,78 @@ fn union(parent: &mut [u32], a: u32, b: u32) {
     if a != b {
         parent[a.max(b) as usize] = a.min(b);
     }
+}
+
+/// The polygon across every edge slot of the polygons whose vertex classes are `class`
+/// (polygon `p`'s vertices at `class[offsets[p]..offsets[p + 1]]`, `classes` classes), or
+/// [`NO_NEIGHBOUR`]: an edge has a neighbour when exactly one other edge joins the same two
+/// classes in the opposite direction (a consistently oriented manifold edge); edges shared by
+/// three or more polygons, or by two polygons running the same direction, are left without
+/// one. Edges are bucketed by their lower class with a counting sort and matched within each
+/// (small) bucket, by sorting, not hashing.
+pub(crate) fn match_edges(offsets: &[u32], mut class: Vec<u32>, classes: usize) -> Vec<PolygonId> {
+    let polygons = offsets.len() - 1;
+    let slots = class.len();
+    assert!(slots < 1 << 31, "too many polygon vertices");
+    // Bucket every non-degenerate edge by its lower vertex (a counting sort, filling each
+    // bucket from its end): an edge `(upper, slot | forward << 31)` lands in bucket
+    // `lower`, buckets in vertex order.
+    const FORWARD: u32 = 1 << 31;
+    let each_edge = |class: &[u32], f: &mut dyn FnMut(u32, u32, u32)| {
+        for p in 0..polygons {
+            let base = offsets[p] as usize;
+            let ring = &class[base..offsets[p + 1] as usize];
+            for (e, &a) in ring.iter().enumerate() {
+                // The next vertex without a division: `%` is a slow instruction here.
+                let b = ring.get(e + 1).copied().unwrap_or(ring[0]);
+                if a != b {
+                    let forward = if a < b { FORWARD } else { 0 };
+                    f(a.min(b), a.max(b), (base + e) as u32 | forward);
+                }
+            }
+        }
+    };
+    let mut end = vec![0u32; classes + 1];
+    each_edge(&class, &mut |lower, _, _| end[lower as usize] += 1);
+    for v in 0..classes {
+        end[v + 1] += end[v];
+    }
+    // Packed as `upper << 32 | slot`: sorted as integers, in the order of the pairs.
+    let mut bucketed = vec![0u64; end[classes] as usize];
+    each_edge(&class, &mut |lower, upper, slot| {
+        let at = &mut end[lower as usize];
+        *at -= 1;
+        bucketed[*at as usize] = (u64::from(upper) << 32) | u64::from(slot);
+    });
+    // `end[v]` is now where bucket `v` starts. The classes are done with: their buffer
+    // now maps each slot to its polygon.
+    for p in 0..polygons {
+        class[offsets[p] as usize..offsets[p + 1] as usize].fill(p as u32);
+    }
+    let polygon = class;
+    // Within a bucket, a run of exactly two edges to the same upper vertex running in
+    // opposite directions is a manifold edge.
+    let mut neighbours = vec![NO_NEIGHBOUR; slots];
+    for v in 0..classes {
+        let bucket = &mut bucketed[end[v] as usize..end[v + 1] as usize];
+        if bucket.len() < 2 {
+            continue;
+        }
+        bucket.sort_unstable();
+        for run in bucket.chunk_by(|x, y| x >> 32 == y >> 32) {
+            if let [x0, x1] = *run
+                && (x0 ^ x1) as u32 & FORWARD != 0
+            {
+                let (s0, s1) = (
+                    (x0 as u32 & !FORWARD) as usize,
+                    (x1 as u32 & !FORWARD) as usize,
+                );
+                neighbours[s0] = polygon[s1];
+                neighbours[s1] = polygon[s0];
+            }
+        }
+    }
+    neighbours
 }
 
 /// No representative (end of a chain, empty table slot).
@@ -318,76 +394,25 @@ fn join_values(parent: &mut [u32], reps: &[Rep]) {
 }
 
 impl Adjacency {
-    /// Builds the list. An edge has a neighbour when exactly one other edge joins the same two
-    /// welded vertices in the opposite direction (a consistently oriented manifold edge);
-    /// edges shared by three or more polygons, or by two polygons running the same direction,
-    /// are left without one. Edges are matched by sorting, not hashing.
+    /// Builds the list from the screen vertices, welded by value ([`match_edges`] matches
+    /// the edges).
     pub fn build(scene: &ScreenScene) -> Self {
-        let (offsets, mut class, welded_vertices) = weld(scene);
-        let slots = class.len();
-        assert!(slots < 1 << 31, "too many polygon vertices");
-        // Bucket every non-degenerate edge by its lower vertex (a counting sort, filling each
-        // bucket from its end): an edge `(upper, slot | forward << 31)` lands in bucket
-        // `lower`, buckets in vertex order.
-        const FORWARD: u32 = 1 << 31;
-        let each_edge = |class: &[u32], f: &mut dyn FnMut(u32, u32, u32)| {
-            for p in 0..scene.polygons.len() {
-                let base = offsets[p] as usize;
-                let ring = &class[base..offsets[p + 1] as usize];
-                for (e, &a) in ring.iter().enumerate() {
-                    // The next vertex without a division: `%` is a slow instruction here.
-                    let b = ring.get(e + 1).copied().unwrap_or(ring[0]);
-                    if a != b {
-                        let forward = if a < b { FORWARD } else { 0 };
-                        f(a.min(b), a.max(b), (base + e) as u32 | forward);
-                    }
-                }
-            }
-        };
-        let mut end = vec![0u32; welded_vertices + 1];
-        each_edge(&class, &mut |lower, _, _| end[lower as usize] += 1);
-        for v in 0..welded_vertices {
-            end[v + 1] += end[v];
-        }
-        // Packed as `upper << 32 | slot`: sorted as integers, in the order of the pairs.
-        let mut bucketed = vec![0u64; end[welded_vertices] as usize];
-        each_edge(&class, &mut |lower, upper, slot| {
-            let at = &mut end[lower as usize];
-            *at -= 1;
-            bucketed[*at as usize] = (u64::from(upper) << 32) | u64::from(slot);
-        });
-        // `end[v]` is now where bucket `v` starts. The classes are done with: their buffer
-        // now maps each slot to its polygon.
-        for p in 0..scene.polygons.len() {
-            class[offsets[p] as usize..offsets[p + 1] as usize].fill(p as u32);
-        }
-        let polygon = class;
-        // Within a bucket, a run of exactly two edges to the same upper vertex running in
-        // opposite directions is a manifold edge.
-        let mut neighbours = vec![NO_NEIGHBOUR; slots];
-        for v in 0..welded_vertices {
-            let bucket = &mut bucketed[end[v] as usize..end[v + 1] as usize];
-            if bucket.len() < 2 {
-                continue;
-            }
-            bucket.sort_unstable();
-            for run in bucket.chunk_by(|x, y| x >> 32 == y >> 32) {
-                if let [x0, x1] = *run
-                    && (x0 ^ x1) as u32 & FORWARD != 0
-                {
-                    let (s0, s1) = (
-                        (x0 as u32 & !FORWARD) as usize,
-                        (x1 as u32 & !FORWARD) as usize,
-                    );
-                    neighbours[s0] = polygon[s1];
-                    neighbours[s1] = polygon[s0];
-                }
-            }
-        }
+        let (offsets, class, welded_vertices) = weld(scene);
+        let neighbours = match_edges(&offsets, class, welded_vertices);
         Self {
             neighbours,
             offsets,
             welded_vertices,
+        }
+    }
+
+    /// The list of `scene`: from the scene's prepared [`SceneAdjacency`] when it carries one
+    /// ([`ScreenScene::adjacency`]), which costs one pass over the edges, else
+    /// [`Adjacency::build`].
+    pub fn of(scene: &ScreenScene) -> Self {
+        match &scene.adjacency {
+            Some(prepared) => prepared.screen_adjacency(scene),
+            None => Adjacency::build(scene),
         }
     }
 

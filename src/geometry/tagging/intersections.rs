@@ -66,15 +66,24 @@ fn unseparated_crossing(
     Some((*on_line.first()?, *on_line.last()?))
 }
 
-/// The crossing segments ([`crossing`]) of every pair of polygons, not neighbours, whose boxes
-/// overlap with positive area and whose depth ranges meet, in no particular order but
-/// deterministically.
+/// The crossing segments ([`crossing`]) of every pair of polygons, not neighbours, on screen
+/// and each the first of its geometry, whose boxes overlap with positive area and whose depth
+/// ranges meet, in no particular order but deterministically. The pairs are those of the
+/// naive twin ([`super::naive`]); they are found in time that follows the pairs that pass the
+/// box and depth tests, not the pairs that share a tile:
 ///
-/// The polygons come sorted once by their boxes' left side (`by_left_side`) and binned by
-/// screen tile in that order ([`TileBins`]), so each tile's bin is sorted as a per-tile sort
-/// would leave it; each tile, in parallel, sweeps its bin, so only
-/// pairs whose boxes overlap in `x` are looked at. A pair is taken in the tile holding the
-/// least corner of the two boxes' intersection only, as in the naive twin ([`super::naive`]).
+/// - Polygons spanning at most [`BIG_TILES`](super::shapes::BIG_TILES) tiles come binned by tile, each bin in the order
+///   of the boxes' left sides ([`TileBins`]). Each tile, in parallel, sweeps its bin along `x`
+///   or along depth, whichever axis has fewer overlapping pairs in it (counted first, by
+///   binary search in the sorted starts), so only pairs overlapping on that axis are looked
+///   at. A pair is taken in the tile holding the least corner of the two boxes' intersection
+///   only.
+/// - Bigger polygons are not copied into their tiles: sorted by nearest depth with every
+///   polygon, each finds the polygons whose depth ranges meet its own by a sweep along
+///   depth (those starting in its range, and the binned ones starting before it, at most the
+///   binned polygons' longest depth range earlier).
+///
+/// A stack of polygons at distinct depths, however deep, tests no pair.
 pub(super) fn intersection_segments(
     scene: &ScreenScene,
     adjacency: &Adjacency,
@@ -87,14 +96,40 @@ pub(super) fn intersection_segments(
         ref ranges,
         ref start,
         ref binned,
+        ref big,
     } = *bins;
     let tiles = tiles_x * tiles_y;
     let bounds_of = |k: u32| &shapes[k as usize].bounds;
-    let found: Vec<Vec<(DVec2, DVec2)>> = (0..tiles)
+    // The exact test of a pair that passed the box and depth tests.
+    let test = |i: u32, j: u32, a_pts: &mut Vec<DVec2>, b_pts: &mut Vec<DVec2>| {
+        let (i, j) = (i.min(j), i.max(j));
+        if adjacency.neighbours(i).contains(&j) {
+            return None;
+        }
+        let (pi, pj) = (&scene.polygons[i as usize], &scene.polygons[j as usize]);
+        // Triangles' points without a copy to the heap.
+        match (triangle(pi), triangle(pj)) {
+            (Some(a), Some(b)) => crossing(pi, pj, &a, &b),
+            _ => {
+                a_pts.clear();
+                a_pts.extend(pi.points());
+                b_pts.clear();
+                b_pts.extend(pj.points());
+                crossing(pi, pj, a_pts, b_pts)
+            }
+        }
+    };
+    let boxes_meet = |bi: &[f64; 6], bj: &[f64; 6]| {
+        let lo = DVec2::new(bi[0], bi[1]).max(DVec2::new(bj[0], bj[1]));
+        let hi = DVec2::new(bi[2], bi[3]).min(DVec2::new(bj[2], bj[3]));
+        (lo.x < hi.x && lo.y < hi.y).then_some(lo)
+    };
+    let depths_meet = |bi: &[f64; 6], bj: &[f64; 6]| !(bi[5] < bj[4] || bj[5] < bi[4]);
+    let mut found: Vec<Vec<(DVec2, DVec2)>> = (0..tiles)
         .into_par_iter()
         .map_init(
-            || (Vec::new(), Vec::new(), Vec::new()),
-            |(entries, a_pts, b_pts), t| {
+            || (Vec::new(), Vec::new(), Vec::new(), Vec::new()),
+            |(entries, by_depth, a_pts, b_pts), t| {
                 let (tx, ty) = (t % tiles_x, t / tiles_x);
                 let bin = &binned[start[t] as usize..start[t + 1] as usize];
                 let mut out = Vec::new();
@@ -110,59 +145,143 @@ pub(super) fn intersection_segments(
                     let row = r[2] as usize == ty || b[1].is_nan();
                     (*b, k, u8::from(column) | u8::from(row) << 1)
                 }));
-                for (n, (bi, i, si)) in entries.iter().enumerate() {
-                    for (bj, j, sj) in &entries[n + 1..] {
-                        if bj[0] >= bi[2] {
-                            break;
-                        }
-                        // The naive twin's tests (all must hold; the cheapest to fail
-                        // first), after a cheaper one they imply: the pair is owned by
-                        // this tile only if one box starts in its column and one in its
-                        // row (the flags above).
-                        if si | sj != 0b11 {
-                            continue;
-                        }
-                        if bj[1] >= bi[3] || bi[1] >= bj[3] {
-                            continue;
-                        }
-                        if bi[5] < bj[4] || bj[5] < bi[4] {
-                            continue;
-                        }
-                        let (bi, bj, i, j) = if i < j {
-                            (bi, bj, *i, *j)
-                        } else {
-                            (bj, bi, *j, *i)
-                        };
-                        let lo = DVec2::new(bi[0], bi[1]).max(DVec2::new(bj[0], bj[1]));
-                        let hi = DVec2::new(bi[2], bi[3]).min(DVec2::new(bj[2], bj[3]));
-                        if lo.x >= hi.x || lo.y >= hi.y {
-                            continue;
-                        }
-                        if tile_of(lo.x, tiles_x) != tx || tile_of(lo.y, tiles_y) != ty {
-                            continue;
-                        }
-                        if adjacency.neighbours(i).contains(&j) {
-                            continue;
-                        }
-                        let (pi, pj) = (&scene.polygons[i as usize], &scene.polygons[j as usize]);
-                        // Triangles' points without a copy to the heap.
-                        out.extend(match (triangle(pi), triangle(pj)) {
-                            (Some(a), Some(b)) => crossing(pi, pj, &a, &b),
-                            _ => {
-                                a_pts.clear();
-                                a_pts.extend(pi.points());
-                                b_pts.clear();
-                                b_pts.extend(pj.points());
-                                crossing(pi, pj, a_pts, b_pts)
+                let mut pair = |(bi, i, si): &Entry, (bj, j, sj): &Entry| {
+                    // The naive twin's tests (all must hold; the cheapest to fail first),
+                    // after a cheaper one they imply: the pair is owned by this tile only if
+                    // one box starts in its column and one in its row (the flags above).
+                    if si | sj != 0b11 || !depths_meet(bi, bj) {
+                        return;
+                    }
+                    let Some(lo) = boxes_meet(bi, bj) else {
+                        return;
+                    };
+                    if tile_of(lo.x, tiles_x) != tx || tile_of(lo.y, tiles_y) != ty {
+                        return;
+                    }
+                    out.extend(test(*i, *j, a_pts, b_pts));
+                };
+                if sweep_by_depth(entries, by_depth) {
+                    for (n, ei) in by_depth.iter().enumerate() {
+                        for ej in &by_depth[n + 1..] {
+                            if ej.0[4] > ei.0[5] {
+                                break;
                             }
-                        });
+                            pair(ei, ej);
+                        }
+                    }
+                } else {
+                    for (n, ei) in entries.iter().enumerate() {
+                        for ej in &entries[n + 1..] {
+                            if ej.0[0] >= ei.0[2] {
+                                break;
+                            }
+                            pair(ei, ej);
+                        }
                     }
                 }
                 out
             },
         )
         .collect();
+    if !big.is_empty() {
+        found.extend(big_pairs(shapes, binned, big, &|i, j, a, b| {
+            let (bi, bj) = (bounds_of(i), bounds_of(j));
+            if depths_meet(bi, bj) && boxes_meet(bi, bj).is_some() {
+                test(i, j, a, b)
+            } else {
+                None
+            }
+        }));
+    }
     found.concat()
+}
+
+/// A binned polygon in a tile's sweep: its bounds and depth range, its index and where its
+/// box starts ([`intersection_segments`]).
+type Entry = ([f64; 6], u32, u8);
+
+/// Bins with fewer polygons than this are swept along `x` without counting.
+const AXIS_MIN: usize = 32;
+
+/// Whether a tile's sweep goes along depth: `entries` (in the order of their left sides)
+/// have fewer pairs overlapping in depth than in `x`. Then `by_depth` holds them in the
+/// order of their nearest depths (ties by index).
+fn sweep_by_depth(entries: &[Entry], by_depth: &mut Vec<Entry>) -> bool {
+    if entries.len() < AXIS_MIN {
+        return false;
+    }
+    // Pairs overlapping on an axis, from the intervals sorted by their starts: for each, the
+    // later ones starting before its end (strictly in `x`, where boxes must overlap with
+    // positive area; at or before it in depth, where touching ranges meet).
+    let x_pairs: usize = entries
+        .iter()
+        .enumerate()
+        .map(|(n, e)| entries[n + 1..].partition_point(|f| f.0[0] < e.0[2]))
+        .sum();
+    by_depth.clear();
+    by_depth.extend_from_slice(entries);
+    by_depth.sort_unstable_by(|a, b| a.0[4].total_cmp(&b.0[4]).then(a.1.cmp(&b.1)));
+    let depth_pairs: usize = by_depth
+        .iter()
+        .enumerate()
+        .map(|(n, e)| by_depth[n + 1..].partition_point(|f| f.0[4] <= e.0[5]))
+        .sum();
+    depth_pairs < x_pairs
+}
+
+/// The box, depth and exact test of a pair, with two scratch point lists: its crossing
+/// segment, if any.
+type PairTest<'a> =
+    dyn Fn(u32, u32, &mut Vec<DVec2>, &mut Vec<DVec2>) -> Option<(DVec2, DVec2)> + Sync + 'a;
+
+/// The crossing segments of the pairs with a big polygon ([`TileBins::big`]), found by a
+/// sweep along depth; `test` is the box, depth and exact test of a pair.
+fn big_pairs(
+    shapes: &[Shape],
+    binned: &[u32],
+    big: &[u32],
+    test: &PairTest<'_>,
+) -> Vec<Vec<(DVec2, DVec2)>> {
+    let z = |k: u32| (shapes[k as usize].bounds[4], shapes[k as usize].bounds[5]);
+    // The binned polygons once each, and the big ones, in order of nearest depth.
+    let mut small: Vec<u32> = binned.to_vec();
+    small.sort_unstable();
+    small.dedup();
+    let longest = small.iter().map(|&k| z(k).1 - z(k).0).fold(0.0, f64::max);
+    let key = |&k: &u32| (z(k).0, k);
+    let by_near = |a: &u32, b: &u32| key(a).0.total_cmp(&key(b).0).then(a.cmp(b));
+    small.sort_unstable_by(by_near);
+    let mut bigs = big.to_vec();
+    bigs.sort_unstable_by(by_near);
+    bigs.par_chunks(64)
+        .enumerate()
+        .map_init(
+            || (Vec::new(), Vec::new()),
+            |(a_pts, b_pts), (c, chunk)| {
+                let mut out = Vec::new();
+                for (n, &b) in chunk.iter().enumerate() {
+                    let (near, far) = z(b);
+                    // Big with big: each pair once, from the nearer-starting one.
+                    for &o in &bigs[c * 64 + n + 1..] {
+                        if z(o).0 > far {
+                            break;
+                        }
+                        out.extend(test(b, o, a_pts, b_pts));
+                    }
+                    // Big with binned: those starting from `near − longest` (less a margin
+                    // for the rounding of the lengths) to `far`.
+                    let from = small.partition_point(|&k| z(k).0 < near - longest - 1e-9);
+                    for &o in &small[from..] {
+                        if z(o).0 > far {
+                            break;
+                        }
+                        out.extend(test(b, o, a_pts, b_pts));
+                    }
+                }
+                out
+            },
+        )
+        .collect()
 }
 
 #[cfg(test)]

@@ -1,6 +1,8 @@
 //! The naive twin of the tag phase: polygon by polygon, then every pair of polygons sharing a
 //! tile, marking pixel by pixel. The fast path ([`Tags::build`]) is held equal to it.
 
+use std::collections::HashMap;
+
 use bitvec::vec::BitVec;
 use glam::DVec2;
 
@@ -70,7 +72,9 @@ impl Tags {
 
 /// Tags the pixels along every line where two overlapping polygons' depth planes cross inside
 /// their common region; returns the number of such lines. The naive twin of
-/// [`intersection_segments`](super::intersections::intersection_segments): every pair of polygons in each tile.
+/// [`intersection_segments`](super::intersections::intersection_segments): every pair of
+/// polygons in each tile, polygons of the same geometry (positions and depth plane, bit for
+/// bit) taken once, by the first of them.
 ///
 /// Neighbours (polygons that share an edge in `adjacency`) are not tested: they share the
 /// edge's ends in position and depth, so their depth planes meet on its line, and they lie on
@@ -93,9 +97,34 @@ fn mark_intersections_naive(
     };
     let ranges: Vec<(f64, f64)> = scene.polygons.iter().map(z_range).collect();
     let tile_of = |v: f64, n: usize| ((v / TILE).floor().max(0.0) as usize).min(n - 1);
+    // The first polygon of each geometry (positions and depth plane, bit for bit) only.
+    let mut first_of: HashMap<Vec<u64>, usize> = HashMap::new();
+    let first: Vec<bool> = scene
+        .polygons
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            let mut bits: Vec<u64> = p
+                .vertices
+                .iter()
+                .flat_map(|v| [v.pos.x.to_bits(), v.pos.y.to_bits()])
+                .collect();
+            bits.extend([
+                p.depth.a.to_bits(),
+                p.depth.b.to_bits(),
+                p.depth.c.to_bits(),
+            ]);
+            *first_of.entry(bits).or_insert(k) == k
+        })
+        .collect();
     let mut bins: Vec<Vec<u32>> = vec![Vec::new(); tiles_x * tiles_y];
     for (k, (lo, hi)) in bounds.iter().enumerate() {
-        if hi.x < 0.0 || hi.y < 0.0 || lo.x > scene.width as f64 || lo.y > scene.height as f64 {
+        if hi.x < 0.0
+            || hi.y < 0.0
+            || lo.x > scene.width as f64
+            || lo.y > scene.height as f64
+            || !first[k]
+        {
             continue;
         }
         for ty in tile_of(lo.y, tiles_y)..=tile_of(hi.y, tiles_y) {

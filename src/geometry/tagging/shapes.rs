@@ -165,6 +165,65 @@ pub struct PolygonShapes {
     pub(super) bins: Option<TileBins>,
 }
 
+/// Polygons whose boxes span more tiles than this are searched by depth over the whole
+/// screen ([`TileBins::big`]) instead of being copied into every tile's bin.
+pub(super) const BIG_TILES: u32 = 64;
+
+/// A 64-bit fingerprint of a polygon's geometry: its vertex positions and depth plane (equal
+/// geometry, equal fingerprints).
+fn geometry_fingerprint(poly: &ScreenPolygon) -> u64 {
+    let mut h = 0x9e37_79b9_7f4a_7c15u64;
+    let mut add = |w: u64| h = (h ^ w).wrapping_mul(0xff51_afd7_ed55_8ccd).rotate_left(31);
+    for v in &poly.vertices {
+        add(v.pos.x.to_bits());
+        add(v.pos.y.to_bits());
+    }
+    add(poly.depth.a.to_bits());
+    add(poly.depth.b.to_bits());
+    add(poly.depth.c.to_bits());
+    h
+}
+
+/// Whether two polygons have the same geometry, bit for bit: vertex positions in order and
+/// depth plane. Two such never cross, and cross every third polygon alike.
+pub(super) fn same_geometry(a: &ScreenPolygon, b: &ScreenPolygon) -> bool {
+    let bits = |p: &crate::geometry::Plane| [p.a.to_bits(), p.b.to_bits(), p.c.to_bits()];
+    bits(&a.depth) == bits(&b.depth)
+        && a.vertices.len() == b.vertices.len()
+        && a.vertices.iter().zip(&b.vertices).all(|(u, v)| {
+            u.pos.x.to_bits() == v.pos.x.to_bits() && u.pos.y.to_bits() == v.pos.y.to_bits()
+        })
+}
+
+/// For every polygon, whether an earlier one has its geometry ([`same_geometry`]): only the
+/// first of each geometry takes part in the interpenetration search. `fingerprints` are the
+/// polygons' [`geometry_fingerprint`]s.
+fn duplicates(scene: &ScreenScene, fingerprints: &[u64]) -> Vec<bool> {
+    let mut duplicate = vec![false; fingerprints.len()];
+    let order = sorted_by_key(fingerprints);
+    let fp = |k: u32| fingerprints[k as usize];
+    let mut firsts: Vec<u32> = Vec::new();
+    for run in order.chunk_by(|&a, &b| fp(a) == fp(b)) {
+        if run.len() < 2 {
+            continue;
+        }
+        // In index order within the run: the first of each geometry stays.
+        firsts.clear();
+        for &k in run {
+            let poly = &scene.polygons[k as usize];
+            if firsts
+                .iter()
+                .any(|&f| same_geometry(&scene.polygons[f as usize], poly))
+            {
+                duplicate[k as usize] = true;
+            } else {
+                firsts.push(k);
+            }
+        }
+    }
+    duplicate
+}
+
 /// The polygons binned by screen tile for the interpenetration search, each bin in the order
 /// of the boxes' left sides.
 pub(super) struct TileBins {
@@ -173,9 +232,12 @@ pub(super) struct TileBins {
     /// Each shape's tiles `x0..=x1` × `y0..=y1` as `[x0, x1, y0, y1]` (an empty range when
     /// its box is off screen).
     pub(super) ranges: Vec<[u32; 4]>,
-    /// Tile `t`'s bin is `binned[start[t]..start[t + 1]]`.
+    /// Tile `t`'s bin is `binned[start[t]..start[t + 1]]`: the polygons on screen, each the
+    /// first of its geometry, that span at most [`BIG_TILES`] tiles.
     pub(super) start: Vec<u32>,
     pub(super) binned: Vec<u32>,
+    /// The polygons on screen, each the first of its geometry, that span more.
+    pub(super) big: Vec<u32>,
 }
 
 /// Calls `f` with each tile of the range `r` ([`TileBins::ranges`]).
@@ -216,37 +278,60 @@ impl PolygonShapes {
                 [x0 as u32, x1 as u32, y0 as u32, y1 as u32]
             }
         };
-        // Each polygon's shape, small flag, facing, tile range and left side, in columns.
+        // Each polygon's shape, small flag, facing, tile range, left side and geometry
+        // fingerprint, in columns.
         type Columns = (
             (Vec<Shape>, Vec<bool>),
-            (Vec<Facing>, (Vec<[u32; 4]>, Vec<u64>)),
+            (Vec<Facing>, (Vec<[u32; 4]>, (Vec<u64>, Vec<u64>))),
         );
-        let ((shapes, small), (facing, (ranges, keys))): Columns = scene
+        let ((shapes, small), (facing, (ranges, (keys, fingerprints)))): Columns = scene
             .polygons
             .par_iter()
             .map_init(Vec::new, |points, poly| {
                 let (shape, small) = Shape::of(poly, options, points);
-                let (r, key) = if options.intersections {
-                    (range(&shape.bounds), ordered_bits_f64(shape.bounds[0]))
+                let (r, key, fp) = if options.intersections {
+                    (
+                        range(&shape.bounds),
+                        ordered_bits_f64(shape.bounds[0]),
+                        geometry_fingerprint(poly),
+                    )
                 } else {
-                    ([1, 0, 1, 0], 0)
+                    ([1, 0, 1, 0], 0, 0)
                 };
-                ((shape, small), (poly.facing, (r, key)))
+                ((shape, small), (poly.facing, (r, (key, fp))))
             })
             .unzip();
         let bins = options.intersections.then(|| {
             let tiles = tiles_x * tiles_y;
+            let duplicate = duplicates(scene, &fingerprints);
+            let span =
+                |r: &[u32; 4]| (r[1] + 1).saturating_sub(r[0]) * (r[3] + 1).saturating_sub(r[2]);
+            let mut big = Vec::new();
+            // The ranges the bins take: empty for duplicates and big polygons.
+            let binned_range = |k: usize| {
+                let r = &ranges[k];
+                if duplicate[k] || span(r) > BIG_TILES {
+                    [1, 0, 1, 0]
+                } else {
+                    *r
+                }
+            };
+            for (k, r) in ranges.iter().enumerate() {
+                if !duplicate[k] && span(r) > BIG_TILES {
+                    big.push(k as u32);
+                }
+            }
             let mut start = vec![0u32; tiles + 1];
-            for r in &ranges {
-                each_tile(r, tiles_x, |t| start[t + 1] += 1);
+            for k in 0..ranges.len() {
+                each_tile(&binned_range(k), tiles_x, |t| start[t + 1] += 1);
             }
             for t in 0..tiles {
                 start[t + 1] += start[t];
             }
             let mut fill = start.clone();
             let mut binned = vec![0u32; start[tiles] as usize];
-            for k in by_left_side(&keys) {
-                each_tile(&ranges[k as usize], tiles_x, |t| {
+            for k in sorted_by_key(&keys) {
+                each_tile(&binned_range(k as usize), tiles_x, |t| {
                     binned[fill[t] as usize] = k;
                     fill[t] += 1;
                 });
@@ -257,6 +342,7 @@ impl PolygonShapes {
                 ranges,
                 start,
                 binned,
+                big,
             }
         });
         Self {
@@ -273,17 +359,19 @@ impl PolygonShapes {
             + self.small.len()
             + std::mem::size_of_val(self.facing.as_slice())
             + self.bins.as_ref().map_or(0, |b| {
-                std::mem::size_of_val(b.ranges.as_slice()) + (b.start.len() + b.binned.len()) * 4
+                std::mem::size_of_val(b.ranges.as_slice())
+                    + (b.start.len() + b.binned.len() + b.big.len()) * 4
             })
     }
 }
 
 /// Side of the square screen tiles that bin polygons for the intersection search, pixels.
 pub(super) const TILE: f64 = 16.0;
-/// The indices of the shapes in the order of their boxes' left sides (`keys`, their
-/// [`ordered_bits_f64`], in `f64::total_cmp`'s order), ties by index: the order the tiles'
-/// sweeps want.
-fn by_left_side(keys: &[u64]) -> Vec<u32> {
+/// The indices `0..keys.len()` ordered by key, ties by index: [`order_by_key_naive`] for
+/// few keys, [`order_by_key`] for many. The keys are the boxes' left sides (their
+/// [`ordered_bits_f64`], in `f64::total_cmp`'s order: the order the tiles' sweeps want) or
+/// the geometry fingerprints.
+fn sorted_by_key(keys: &[u64]) -> Vec<u32> {
     if keys.len() < RADIX_MIN {
         order_by_key_naive(keys)
     } else {

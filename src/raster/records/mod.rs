@@ -319,7 +319,7 @@ impl RecordsOptions {
                             // The adjacency is serial; the shapes, which do not need it, are
                             // gathered at the same time.
                             let (adjacency, shapes) = rayon::join(
-                                || Adjacency::build(scene),
+                                || Adjacency::of(scene),
                                 || PolygonShapes::gather(scene, &self.tags),
                             );
                             (

@@ -1,13 +1,13 @@
 //! The exact path's integrals: the visible pieces of each layered polygon (its clipped part
-//! minus every nearer overlapping one), cut along the kernel's knot lines into cells on which
+//! within what nearer polygons left uncovered of the footprint), cut along the kernel's knot lines into cells on which
 //! the weighted colour is a polynomial, each cell integrated by the rules of
 //! [`super::quadrature`] (a product of two 1-D rules on rectangles, a collapsed triangle rule
 //! elsewhere).
 
 use glam::{DVec2, DVec3};
 
-use super::layering::{Clipped, Layers, boxes_overlap, separated};
-use super::{Prepared, as_dvec3, point_bounds};
+use super::layering::{Clipped, boxes_overlap};
+use super::{DEPTH_EPSILON, Prepared, Reason, as_dvec3, point_bounds};
 use crate::geometry::ScreenPolygon;
 use crate::geometry::clip::{self, HalfPlane};
 
@@ -16,60 +16,86 @@ use crate::geometry::clip::{self, HalfPlane};
 const RECTANGLE_TOLERANCE: f64 = 1e-13;
 
 impl Prepared<'_> {
-    /// The exact pixel value of a layered footprint, or `None` when the visible pieces
-    /// outgrow the limit.
-    pub(super) fn exact_value(
-        &self,
-        clipped: &[Clipped],
-        layers: &Layers,
-        center: DVec2,
-    ) -> Option<DVec3> {
-        let mut rank = vec![0usize; clipped.len()];
-        for (r, &k) in layers.order.iter().enumerate() {
-            rank[k] = r;
-        }
+    /// The exact pixel value of the footprint centred at `center`, which `clipped` (ascending
+    /// ids) reach, or why it has none: not layered, or the visible region outgrew the piece
+    /// limit.
+    ///
+    /// Front to back, the footprint's part not yet covered is kept as disjoint convex pieces;
+    /// each polygon's visible part is its clipped part within them, and is then taken out of
+    /// them. The depth order comes from depth ranges where they settle it: the polygons sorted
+    /// by the least depth of their clipped parts fall into clusters of overlapping ranges
+    /// (within [`DEPTH_EPSILON`]), every cluster wholly in front of the next, and only within
+    /// a cluster are pairs ordered by their planes ([`Prepared::layer`]). Once the footprint is
+    /// covered, nothing behind is looked at (nor needs to be layered).
+    pub(super) fn exact_value(&self, clipped: &[Clipped], center: DVec2) -> Result<DVec3, Reason> {
         let limit = self.options.max_pieces as usize;
+        let ranges: Vec<(f64, f64)> = clipped.iter().map(|c| self.depth_range(c)).collect();
+        let mut by_depth: Vec<usize> = (0..clipped.len()).collect();
+        by_depth.sort_by(|&a, &b| ranges[a].0.total_cmp(&ranges[b].0).then(a.cmp(&b)));
+        let r = self.radius;
+        let mut uncovered = vec![clip::rect(
+            center.x - r,
+            center.y - r,
+            center.x + r,
+            center.y + r,
+        )];
+        let mut next: Vec<Vec<DVec2>> = Vec::new();
         let mut total_weight = 0.0;
         let mut color = DVec3::ZERO;
-        let mut pieces: Vec<Vec<DVec2>> = Vec::new();
-        let mut next: Vec<Vec<DVec2>> = Vec::new();
-        for &k in &layers.order {
-            pieces.clear();
-            pieces.push(clipped[k].pts.clone());
-            for &q in &layers.overlaps[k] {
-                if rank[q] > rank[k] {
-                    continue;
-                }
-                let cq = &clipped[q];
+        let mut cluster: Vec<usize> = Vec::new();
+        let mut at = 0;
+        while at < by_depth.len() && !uncovered.is_empty() {
+            let mut end = at + 1;
+            let mut far = ranges[by_depth[at]].1;
+            while end < by_depth.len() && ranges[by_depth[end]].0 <= far + DEPTH_EPSILON {
+                far = far.max(ranges[by_depth[end]].1);
+                end += 1;
+            }
+            cluster.clear();
+            cluster.extend_from_slice(&by_depth[at..end]);
+            at = end;
+            if cluster.len() > 1 {
+                // Ascending ids, as the pairwise order's ties want them.
+                cluster.sort_unstable();
+                let members: Vec<&Clipped> = cluster.iter().map(|&k| &clipped[k]).collect();
+                let order = self.layer(&members).map_err(|n| Reason::from(&n))?;
+                let ordered: Vec<usize> = order.iter().map(|&i| cluster[i]).collect();
+                cluster = ordered;
+            }
+            for &k in &cluster {
+                let ck = &clipped[k];
+                let poly = &self.scene.polygons[ck.index];
                 next.clear();
-                for piece in pieces.drain(..) {
+                for piece in uncovered.drain(..) {
+                    // Boxes only: after many cuts a piece may have edges too short to give a
+                    // separating axis a reliable direction, and clipping needs none.
                     let (lo, hi) = point_bounds(&piece);
-                    if !boxes_overlap(lo, hi, cq.lo, cq.hi) || separated(&piece, &cq.pts) {
+                    if !boxes_overlap(lo, hi, ck.lo, ck.hi) {
                         next.push(piece);
                         continue;
                     }
+                    let visible = clip::intersect(&piece, &ck.pts);
+                    if clip::signed_area(&visible) > self.area_epsilon {
+                        let m = self.moments(&visible, center);
+                        total_weight += m.x;
+                        color += color_integral(poly, center, m);
+                    }
                     next.extend(
-                        clip::subtract(&piece, &cq.pts)
+                        clip::subtract(&piece, &ck.pts)
                             .into_iter()
                             .filter(|p| clip::signed_area(p) > self.area_epsilon),
                     );
                 }
-                std::mem::swap(&mut pieces, &mut next);
-                if pieces.len() > limit {
-                    return None;
+                std::mem::swap(&mut uncovered, &mut next);
+                if uncovered.len() > limit {
+                    return Err(Reason::TooComplex);
                 }
-                if pieces.is_empty() {
+                if uncovered.is_empty() {
                     break;
                 }
             }
-            let poly = &self.scene.polygons[clipped[k].index];
-            for piece in &pieces {
-                let m = self.moments(piece, center);
-                total_weight += m.x;
-                color += color_integral(poly, center, m);
-            }
         }
-        Some(color + (1.0 - total_weight) * as_dvec3(self.scene.background))
+        Ok(color + (1.0 - total_weight) * as_dvec3(self.scene.background))
     }
 
     /// `(∫ w, ∫ w·(x − cx), ∫ w·(y − cy))` over a convex piece, `w = h(x − cx) h(y − cy)`.

@@ -36,9 +36,8 @@ pub fn layer_order(
         .filter(|&k| prepared.valid[k as usize])
         .collect();
     let clipped = prepared.clip_candidates(&all, center);
-    let layers = prepared.layer(&clipped)?;
-    Ok(layers
-        .order
+    let order = prepared.layer(&clipped.iter().collect::<Vec<_>>())?;
+    Ok(order
         .iter()
         .map(|&k| prepared.scene.polygons[clipped[k].index].id)
         .collect())
@@ -51,12 +50,6 @@ pub(super) struct Clipped {
     pub(super) pts: Vec<DVec2>,
     pub(super) lo: DVec2,
     pub(super) hi: DVec2,
-}
-
-/// A front-to-back order (indices into the clipped list) and who overlaps whom.
-pub(super) struct Layers {
-    pub(super) order: Vec<usize>,
-    pub(super) overlaps: Vec<Vec<usize>>,
 }
 
 impl Prepared<'_> {
@@ -91,16 +84,29 @@ impl Prepared<'_> {
         out
     }
 
-    /// Orders the clipped polygons front to back, or says why they cannot be.
-    pub(super) fn layer(&self, clipped: &[Clipped]) -> Result<Layers, NotLayered> {
+    /// The least and greatest depth of a clipped polygon (over its vertices: the plane is
+    /// affine).
+    pub(super) fn depth_range(&self, c: &Clipped) -> (f64, f64) {
+        let depth = &self.scene.polygons[c.index].depth;
+        c.pts
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                let z = depth.at(p.x, p.y);
+                (lo.min(z), hi.max(z))
+            })
+    }
+
+    /// Orders the clipped polygons (in ascending id order) front to back, as indices into
+    /// `clipped`, or says why they cannot be: every pair whose clipped parts overlap is
+    /// ordered by its depth planes over the overlap, and the order graph sorted.
+    pub(super) fn layer(&self, clipped: &[&Clipped]) -> Result<Vec<usize>, NotLayered> {
         let n = clipped.len();
         let polys = &self.scene.polygons;
         let mut behind: Vec<Vec<usize>> = vec![Vec::new(); n];
         let mut indegree = vec![0usize; n];
-        let mut overlaps: Vec<Vec<usize>> = vec![Vec::new(); n];
         for i in 0..n {
             for j in i + 1..n {
-                let (a, b) = (&clipped[i], &clipped[j]);
+                let (a, b) = (clipped[i], clipped[j]);
                 if !boxes_overlap(a.lo, a.hi, b.lo, b.hi) || separated(&a.pts, &b.pts) {
                     continue;
                 }
@@ -128,8 +134,6 @@ impl Prepared<'_> {
                 let (front, back) = if i_in_front { (i, j) } else { (j, i) };
                 behind[front].push(back);
                 indegree[back] += 1;
-                overlaps[i].push(j);
-                overlaps[j].push(i);
             }
         }
         let mut ready: BinaryHeap<Reverse<usize>> =
@@ -151,7 +155,7 @@ impl Prepared<'_> {
                 .collect();
             return Err(NotLayered::Cyclic { polygons });
         }
-        Ok(Layers { order, overlaps })
+        Ok(order)
     }
 }
 

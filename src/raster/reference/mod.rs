@@ -7,19 +7,23 @@
 //! chosen per pixel:
 //!
 //! - **Exact, where the pixel is layered** ([`layering`], [`cells`], [`quadrature`]). The
-//!   polygons whose bounds meet the footprint are clipped to it ([`clip::intersect`]). Each pair whose clipped parts overlap (a separating
-//!   axis test first, then a non-empty [`clip::intersect`]) is ordered by its depth planes over
-//!   the intersection: the difference of two planes is affine, so its sign at the
-//!   intersection's vertices decides (within [`DEPTH_EPSILON`]; equal everywhere → the smaller
-//!   polygon id is in front; a sign change → the two interpenetrate here). The order graph is
-//!   sorted topologically (Kahn, smallest id first among the ready ones, so the order is
-//!   deterministic). The pixel is *layered* when no pair interpenetrates and the graph has no
-//!   cycle. Then the visible region of each polygon is its clipped part minus every nearer
-//!   overlapping one ([`clip::subtract`], a list of disjoint convex pieces), and the colour —
-//!   an affine [`ColorPlane`](crate::geometry::ColorPlane) — is integrated against the kernel
-//!   over each piece exactly: pieces are cut along the kernel's knot lines
-//!   ([`Filter::knots`] offset by the centre) so that `h(x − cx) h(y − cy) (a x + b y + c)` is
-//!   a polynomial on each cell (degree `2d + 1` for a kernel of degree `d`: box 1, tents 3,
+//!   polygons whose bounds meet the footprint are clipped to it ([`clip::intersect`]) and
+//!   taken front to back. Their depth ranges over their clipped parts, sorted, fall into
+//!   clusters of overlapping ranges (within [`DEPTH_EPSILON`]), each wholly in front of the
+//!   next; within a cluster each pair whose clipped parts overlap (a separating axis test
+//!   first, then a non-empty [`clip::intersect`]) is ordered by its depth planes over the
+//!   intersection: the difference of two planes is affine, so its sign at the intersection's
+//!   vertices decides (within [`DEPTH_EPSILON`]; equal everywhere → the smaller polygon id is
+//!   in front; a sign change → the two interpenetrate here), and the order graph is sorted
+//!   topologically (Kahn, smallest id first among the ready ones, so the order is
+//!   deterministic). The pixel is *layered* when no pair interpenetrates and no graph has a
+//!   cycle among the polygons that are reached. The part of the footprint not yet covered is
+//!   kept as disjoint convex pieces ([`clip::subtract`]); each polygon's visible region is its
+//!   clipped part within them, and once they are gone (the footprint covered) nothing behind
+//!   is looked at. The colour — an affine [`ColorPlane`](crate::geometry::ColorPlane) — is
+//!   integrated against the kernel over each piece exactly: pieces are cut along the kernel's
+//!   knot lines ([`Filter::knots`] offset by the centre) so that `h(x − cx) h(y − cy) (a x + b y + c)`
+//!   is a polynomial on each cell (degree `2d + 1` for a kernel of degree `d`: box 1, tents 3,
 //!   Mitchell 7), each cell is fan-triangulated and a collapsed (Duffy) product Gauss–Legendre
 //!   rule of `(d + 2)²` points per triangle integrates it exactly to rounding. The Gaussian is
 //!   not polynomial: its cells are additionally cut every ½ pixel (one σ) and use a 10 × 10
@@ -32,8 +36,8 @@
 //!   jittered sample each (own SplitMix64 generator, seeded from the option seed, the pixel
 //!   index and the replica, so results do not depend on the thread count); each sample takes
 //!   the nearest polygon by its depth plane at the sample (equal depth → smaller id) and is
-//!   weighted by `h(dx) h(dy)`; the estimate is normalized by the sum of weights. `R` independent replicas give the pixel value (their
-//!   mean) and its standard error.
+//!   weighted by `h(dx) h(dy)`; the estimate is normalized by the sum of weights. `R`
+//!   independent replicas give the pixel value (their mean) and its standard error.
 //!
 //! Nothing is clamped: a Mitchell kernel can leave `[0, 1]`, and so does the reference.
 //!
@@ -264,18 +268,15 @@ impl<'a> Prepared<'a> {
         let reason = if self.options.mode == ReferenceMode::Supersampled {
             Reason::Requested
         } else {
-            match self.layer(&clipped) {
-                Ok(layers) => match self.exact_value(&clipped, &layers, center) {
-                    Some(v) => return (v, PixelPath::Exact, 0.0),
-                    None => Reason::TooComplex,
-                },
-                Err(n) => Reason::from(&n),
+            match self.exact_value(&clipped, center) {
+                Ok(v) => return (v, PixelPath::Exact, 0.0),
+                Err(reason) => reason,
             }
         };
         if self.options.mode == ReferenceMode::Exact {
             return (DVec3::NAN, PixelPath::Unresolved(reason), f64::NAN);
         }
-        let candidates: Vec<usize> = clipped.iter().map(|c| c.index).collect();
+        let candidates = self.candidates(&clipped, center);
         let pixel_index = y as u64 * self.scene.width as u64 + x as u64;
         let (value, error) = self.sample(&candidates, center, pixel_index, counts);
         (value, PixelPath::Sampled(reason), error)

@@ -1,17 +1,28 @@
 //! The supersampled path: `g × g` jittered strata per replica over the footprint, each
 //! sample taking the nearest polygon by its depth plane (equal depth: the smaller id), weighted
-//! by the kernel; `R` independent replicas give the value and its standard error.
+//! by the kernel; `R` independent replicas give the value and its standard error. The
+//! candidates come in the order of their nearest depth over the footprint, so a sample stops
+//! looking once the rest all lie behind what it found.
 
 use glam::{DVec2, DVec3};
 
+use super::layering::Clipped;
 use super::{Counts, Prepared, as_dvec3};
+
+/// A polygon the supersampler looks at: its nearest depth over the footprint, the rounding
+/// that depth may carry, and its index (= id).
+pub(super) struct Candidate {
+    nearest: f64,
+    margin: f64,
+    index: usize,
+}
 use crate::rng::SplitMix64;
 
 impl Prepared<'_> {
     /// Mean of the replicas and its standard error (RMS over channels).
     pub(super) fn sample(
         &self,
-        candidates: &[usize],
+        candidates: &[Candidate],
         center: DVec2,
         pixel_index: u64,
         counts: &mut Counts,
@@ -60,16 +71,44 @@ impl Prepared<'_> {
         (mean, se)
     }
 
-    /// Colour of the nearest candidate containing `p` (equal depth: smaller id).
-    pub(super) fn nearest_color(&self, candidates: &[usize], p: DVec2) -> Option<DVec3> {
+    /// The candidates `clipped` (the polygons that reach the footprint centred at `center`),
+    /// in the order [`Prepared::nearest_color`] wants.
+    pub(super) fn candidates(&self, clipped: &[Clipped], center: DVec2) -> Vec<Candidate> {
+        let r = self.radius;
+        let mut out: Vec<Candidate> = clipped
+            .iter()
+            .map(|c| {
+                let d = &self.scene.polygons[c.index].depth;
+                // Bounds the rounding of the plane's value anywhere in the footprint, at a
+                // sample as at the clipped part's vertices.
+                let scale = d.a.abs() * (center.x.abs() + r) + d.b.abs() * (center.y.abs() + r);
+                Candidate {
+                    nearest: self.depth_range(c).0,
+                    margin: 8.0 * f64::EPSILON * (scale + d.c.abs()),
+                    index: c.index,
+                }
+            })
+            .collect();
+        out.sort_by(|a, b| a.nearest.total_cmp(&b.nearest).then(a.index.cmp(&b.index)));
+        out
+    }
+
+    /// Colour of the nearest candidate containing `p` (equal depth: smaller id). The
+    /// candidates are in order of their nearest depth ([`Prepared::candidates`]): the first
+    /// whose nearest depth lies beyond the best found (by more than its rounding) ends the
+    /// search, and so does every one after it.
+    pub(super) fn nearest_color(&self, candidates: &[Candidate], p: DVec2) -> Option<DVec3> {
         let mut best: Option<(f64, usize)> = None;
-        for &k in candidates {
+        for c in candidates {
+            if best.is_some_and(|(bz, _)| c.nearest - c.margin > bz) {
+                break;
+            }
+            let k = c.index;
             if self.planes[k].iter().any(|h| h.eval(p) > 0.0) {
                 continue;
             }
             let z = self.scene.polygons[k].depth.at(p.x, p.y);
-            // Candidates ascend by id, so keeping the first of equal depths keeps the smaller id.
-            if best.is_none_or(|(bz, _)| z < bz) {
+            if best.is_none_or(|(bz, bk)| z < bz || (z == bz && k < bk)) {
                 best = Some((z, k));
             }
         }

@@ -23,6 +23,7 @@ pub mod edges;
 pub mod fields;
 pub mod radial;
 pub mod ramps;
+pub mod stress;
 pub mod visibility;
 
 use glam::{DVec2, Vec3};
@@ -126,6 +127,14 @@ static PATTERNS: &[Pattern] = &[
         build: visibility::deep_stack,
     },
     Pattern {
+        name: "deep-overlap",
+        summary: "64 large flat triangles stacked over the same pixels, vertices jittered \
+                  ±2 px, each its own colour and depth (deep-overlap:N for N); t shuffles \
+                  their depth order",
+        default_size: (64, 64),
+        build: stress::deep_overlap,
+    },
+    Pattern {
         name: "crease-mesh",
         summary: "a lit corrugated sheet: smooth arches with shared vertices meeting in \
                   creases where vertices are split (still)",
@@ -185,6 +194,31 @@ static PATTERNS: &[Pattern] = &[
 /// All built-in scenes, in a fixed order.
 pub fn all() -> &'static [Pattern] {
     PATTERNS
+}
+
+/// A built-in scene's size parameter: `NAME:N` builds it with `N` (a stress study's depth).
+#[derive(Clone, Debug)]
+pub struct SizeParameter {
+    /// The scene's name.
+    pub scene: &'static str,
+    /// What `N` counts, for `prefilter scenes`.
+    pub what: &'static str,
+    /// Accepted values of `N`.
+    pub range: std::ops::RangeInclusive<u32>,
+    /// Builds the scene for a `width × height` image at time `t` with `N`.
+    pub build: fn(width: u32, height: u32, t: f64, n: u32) -> Scene,
+}
+
+static SIZE_PARAMETERS: &[SizeParameter] = &[SizeParameter {
+    scene: "deep-overlap",
+    what: "triangles in the stack",
+    range: 1..=stress::DEEP_OVERLAP_MAX,
+    build: stress::deep_overlap_with,
+}];
+
+/// The size parameter of the built-in scene called `name`, if it has one.
+pub fn size_parameter(name: &str) -> Option<&'static SizeParameter> {
+    SIZE_PARAMETERS.iter().find(|p| p.scene == name)
 }
 
 /// The built-in scene called `name` (exact spelling).
