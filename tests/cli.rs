@@ -122,7 +122,11 @@ fn stats_json_lists_the_phases() {
             p["name"].as_str().unwrap()
         })
         .collect();
-    assert_eq!(phases, ["tag+samples", "cull", "count", "draw", "resolve"]);
+    // `prepare` first: the scene's adjacent-polygon list, built once per scene.
+    assert_eq!(
+        phases,
+        ["prepare", "tag+samples", "cull", "count", "draw", "resolve"]
+    );
     assert!(json["tagged_pixels"].as_u64().unwrap() > 0, "{json}");
     assert!(json["fragments"].as_u64().unwrap() > 0, "{json}");
     assert!(json["bytes"].as_u64().unwrap() > 0, "{json}");
@@ -329,7 +333,13 @@ fn scenes_lists_every_builtin() {
     let out = prefilter(&["scenes"]);
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(text.lines().count(), patterns::all().len());
+    // One line a scene, then a blank line, a heading and one line per size parameter.
+    let sized = patterns::all()
+        .iter()
+        .filter(|p| patterns::size_parameter(p.name).is_some())
+        .count();
+    assert_eq!(text.lines().count(), patterns::all().len() + 2 + sized);
+    assert!(text.contains("deep-overlap:N"), "{text}");
     for p in patterns::all() {
         assert!(
             text.lines().any(|l| l.starts_with(p.name)),

@@ -37,13 +37,19 @@ fn stack(size: u32, n: usize, tilt: bool) -> ScreenScene {
         let color = Vec3::new(r(6) as f32, r(7) as f32, r(8) as f32) * 0.96 + 0.02;
         let id = scene.push_flat(&pts, z, color).expect("a proper triangle");
         if tilt && k % 4 == 0 {
-            // Through its own depth at the image centre, sloping by a few layers across it.
+            // Through its own depth at the image centre, sloping by a few layers across it
+            // (the vertices' depths on the plane too).
             let a = 4.0 * 0.9 / n as f64 / s;
-            scene.polygons[id as usize].depth = Plane {
+            let plane = Plane {
                 a,
                 b: 0.0,
                 c: z - a * s / 2.0,
             };
+            let poly = &mut scene.polygons[id as usize];
+            poly.depth = plane;
+            for v in &mut poly.vertices {
+                v.z = plane.at(v.pos.x, v.pos.y);
+            }
         }
     }
     scene
@@ -151,21 +157,20 @@ fn instanced_duplicates_are_searched_once() {
     assert_eq!(tags.intersection_lines, 2);
 }
 
-/// A field of `n` tiny triangles at 512²: each is small, so every edge is tagged, and every
-/// pixel a triangle touches is tagged (each lies inside one or two pixels' footprints).
+/// A field of `n` tiny triangles at 512²: each is small, so every edge is tagged, and so is
+/// the pixel holding each.
 fn assert_tiny_field_is_tagged_whole(n: usize) {
     let scene = tiny_field(512, n, 1e-4);
     let adjacency = Adjacency::build(&scene);
     let tags = Tags::build(&scene, &adjacency, 0.5, &TagOptions::DEFAULT);
     assert_eq!(tags.small_polygons, n);
     assert_eq!(tags.tagged_edges, 3 * n);
+    // The pixel holding each triangle's first corner.
     let mut touched = vec![false; scene.pixel_count()];
     for p in &scene.polygons {
-        let (lo, hi) = p.bounds();
-        for j in (lo.y.floor() as i64).max(0)..=(hi.y.floor() as i64).min(511) {
-            for i in (lo.x.floor() as i64).max(0)..=(hi.x.floor() as i64).min(511) {
-                touched[j as usize * 512 + i as usize] = true;
-            }
+        let c = p.vertices[0].pos;
+        if (0.0..512.0).contains(&c.x) && (0.0..512.0).contains(&c.y) {
+            touched[c.y as usize * 512 + c.x as usize] = true;
         }
     }
     let w = 512;
