@@ -582,6 +582,8 @@ mod tests {
             height: 8,
             point_listed: false,
             point_median_s: 0.01,
+            prepare_s: Some(0.0123),
+            prepared_for: vec!["records".into(), "priority".into()],
             rows: vec![m.clone(), m],
             crop: None,
             images: Vec::new(),
