@@ -1,4 +1,4 @@
-//! Records: the mask resolve against the geometric (exact) resolve (issue 8), whole renders
+//! Records: the mask resolve against the geometric (exact) resolve, whole renders
 //! with the box and tent2 filters on three scenes; bytes per pixel of each are printed.
 
 use criterion::{Criterion, criterion_group, criterion_main};

@@ -247,7 +247,7 @@ fn thread_cpu() -> Option<std::time::Duration> {
     Some(std::time::Duration::from_nanos(ns))
 }
 
-/// The issue-9 ratios, single-threaded CPU time (best of `runs`) per method and scene, with
+/// The benchmark ratios, single-threaded CPU time (best of `runs`) per method and scene, with
 /// the phases of records and its bytes per pixel. Slow (tens of seconds): run with
 /// `cargo test --release --test bench_scenes -- --ignored --nocapture`.
 #[test]

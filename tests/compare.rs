@@ -1,4 +1,4 @@
-//! `compare` (issue 3, item 5): on a built-in scene it produces the table, CSV, JSON, one PNG
+//! `compare`: on a built-in scene it produces the table, CSV, JSON, one PNG
 //! per method and the contact sheet, and the errors it reports order the methods the way the
 //! paper says they should: point sampling worse than a 4 × 4 supersampler, which is worse
 //! than exact-in-x scanline prefiltering.

@@ -1,4 +1,4 @@
-//! The exact (geometric) resolve of the records method (issue 8): accuracy against the exact
+//! The exact (geometric) resolve of the records method: accuracy against the exact
 //! reference on every built-in flat scene beside the mask resolve, per-pixel exactness on
 //! random layered triangles, bounds on visible weights, order independence, and the exact
 //! split of two interpenetrating triangles.
@@ -105,7 +105,7 @@ fn geometry_is_within_1e_4_of_the_reference_on_every_flat_scene() {
     println!("worst geometry RMSE {worst:.2e}");
 }
 
-/// A fence of thin far bars partly behind coarser near bars (the case of issue 8: most pixels
+/// A fence of thin far bars partly behind coarser near bars (most pixels
 /// hold two or more overlapping partial fragments), slanted so that edges cross pixels at
 /// every phase.
 fn fences(size: u32) -> ScreenScene {

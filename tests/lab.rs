@@ -1,4 +1,4 @@
-//! The lab (issue 7): a small sweep writes its CSV (every row every figure), JSON and
+//! The lab: a small sweep writes its CSV (every row every figure), JSON and
 //! non-empty charts; temporal figures are right where the answer is known (a still scene has
 //! no temporal error; a small object moving across pixels keeps its total intensity when
 //! prefiltered and flickers when point sampled; a rising horizontal edge crawls under point
@@ -131,6 +131,28 @@ fn a_small_sweep_writes_csv_json_and_charts() {
     );
     // point is the fastest, so it is on every front.
     assert!(choosing.matches("`point`").count() >= 3, "{choosing}");
+    // The accuracy table: one row per scene, each cell the measured RMSE of its method.
+    let accuracy = std::fs::read_to_string(dir.join("accuracy.md")).unwrap();
+    for scene in &options.scenes {
+        let line = accuracy
+            .lines()
+            .find(|l| l.starts_with(&format!("| {scene} |")))
+            .unwrap_or_else(|| panic!("{scene} in {accuracy}"));
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        for (i, spec) in result.methods.iter().enumerate() {
+            let m = result
+                .rows
+                .iter()
+                .find(|m| &m.scene == scene && m.filter == result.filters[0] && &m.spec == spec)
+                .unwrap();
+            let cell: f64 = cells[2 + i].parse().unwrap();
+            assert!(
+                (cell - m.rmse).abs() <= 5e-3 * m.rmse.abs() + 1e-300,
+                "{scene} {spec}: {cell} vs {}",
+                m.rmse
+            );
+        }
+    }
 }
 
 #[test]

@@ -1,4 +1,4 @@
-//! Depth priority and the scanline method (issue 5), against the reference and the records
+//! Depth priority and the scanline method, against the reference and the records
 //! method: where priority is right, where the paper says it is wrong, and how scanline
 //! converges. Figures are printed (`-- --nocapture`).
 

@@ -1,4 +1,4 @@
-//! The coverage-record z-buffer (issue 4): accuracy against the exact reference, order
+//! The coverage-record z-buffer: accuracy against the exact reference, order
 //! independence, a surface drawn behind an earlier edge, seams, tagging, energy and bounded
 //! memory. Every figure is printed (`cargo test --release --test records -- --nocapture`).
 

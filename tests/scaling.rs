@@ -1,4 +1,4 @@
-//! The scaling study (issue 9, item 4): the power-law fit is exact on exact power laws; the
+//! The scaling study: the power-law fit is exact on exact power laws; the
 //! triangle-count scenes have the triangles asked for at any size, and `mesh-field` is the
 //! same scene built through them; a quick study writes its files with sane figures — `point`
 //! holds less than a plain 20 B/px z-buffer (its image and one band of keys per thread), and

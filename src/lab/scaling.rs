@@ -1,4 +1,4 @@
-//! `scaling`: how time and memory grow with the scene and the image (issue 9, "time and bytes
+//! `scaling`: how time and memory grow with the scene and the image ("time and bytes
 //! per pixel against triangle count … and against resolution, per method, drawn as charts with
 //! the measured growth exponent in the legend").
 //!

@@ -835,6 +835,9 @@ impl SweepResult {
         let choosing = dir.join("choosing-a-method.md");
         write_text(&choosing, &self.choosing_a_method())?;
         written.push(choosing);
+        let accuracy = dir.join("accuracy.md");
+        write_text(&accuracy, &self.accuracy_table())?;
+        written.push(accuracy);
         // Last: a folder with its summary JSON was written whole.
         let json = dir.join(SUMMARY);
         write_text(&json, &serde_json::to_string_pretty(self)?)?;
@@ -884,6 +887,7 @@ impl SweepResult {
              methods' notes and the references (time, standard error, how computed).\n\
              - `choosing-a-method.md`: the Pareto choices (time vs RMSE) per scene and \
              filter, a markdown table.\n\
+             - `accuracy.md`: RMSE per scene and method, one markdown table per filter.\n\
              - `charts/SCENE/FILTER-*.png` and `.svg`: the charts below; `charts/all-scenes/` \
              aggregates the scenes (time summed over the scenes, RMSE and bytes per pixel \
              averaged; only methods measured on every scene).\n\n\
@@ -947,6 +951,36 @@ impl SweepResult {
             }
         }
         s.push_str(&markdown_table(&header, &rows));
+        s
+    }
+    /// RMSE against the reference per scene (rows) and method (columns), one markdown table
+    /// per filter: the README's accuracy table. A cell is empty where the row is missing.
+    pub fn accuracy_table(&self) -> String {
+        let mut s = format!(
+            "RMSE in linear light against the reference at {}x{}.\n",
+            self.width, self.height
+        );
+        let names: Vec<String> = self.methods.iter().map(|m| super::short_spec(m)).collect();
+        let mut header = vec!["scene"];
+        header.extend(names.iter().map(String::as_str));
+        for filter in &self.filters {
+            let rows: Vec<Vec<String>> = self
+                .scenes
+                .iter()
+                .map(|scene| {
+                    let mut row = vec![scene.clone()];
+                    row.extend(self.methods.iter().map(|spec| {
+                        self.rows
+                            .iter()
+                            .find(|m| &m.scene == scene && &m.filter == filter && &m.spec == spec)
+                            .map_or(String::new(), |m| sig3(m.rmse))
+                    }));
+                    row
+                })
+                .collect();
+            s.push_str(&format!("\n### {filter}\n\n"));
+            s.push_str(&markdown_table(&header, &rows));
+        }
         s
     }
 }
