@@ -208,6 +208,14 @@ fn scenes_that_break_the_invariants_are_refused_naming_the_polygon() {
             "polygon 1: id 0 is out of range or repeated",
         ),
         (spoil(&|s| s.polygons[1].id = 7), "polygon 1: id 7"),
+        (
+            spoil(&|s| {
+                for v in &mut s.polygons[0].vertices {
+                    v.pos *= 1e16;
+                }
+            }),
+            "polygon 0: vertex 0 at (1e16, 1e16) lies beyond the guard band",
+        ),
     ];
     for (s, words) in &cases {
         for spec in [

@@ -235,6 +235,8 @@ pub struct ProjectionStats {
     pub degenerate: u64,
     /// Non-convex projected polygons split into triangles.
     pub triangulated: u64,
+    /// Polygons clipped to the guard band around the image.
+    pub guard_clipped: u64,
 }
 
 /// The screen-space scene: what every method renders.

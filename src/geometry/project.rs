@@ -35,6 +35,15 @@
 //!    `z = (d − znear)/(zfar − znear)`. An orthographic camera without `zfar` normalises depth
 //!    by the largest camera distance of the corners of the scene's world bounding box (or
 //!    `znear + 1` if that is not beyond `znear`); it clips nothing at the far end.
+//!    **Guard band**: a polygon reaching more than [`GUARD_BAND`] px beyond the image is
+//!    clipped, in screen space, to the rectangle that far around it, before any edge
+//!    arithmetic: a vertex 10¹⁶ px away makes every later difference against it lose whole
+//!    pixels (the area of a wedge shrank, at 10¹⁹ px an edge vanished). Clipping interpolates
+//!    position, depth and colour from the endpoint inside the band (exact to rounding there,
+//!    and bit-identical for both polygons of a shared edge), and gives the new vertex a key
+//!    derived from the cut edge's keys and the side, so neighbours still share the cut edge.
+//!    Nothing within the band is touched; counted in `guard_clipped` (which also counts a
+//!    polygon wholly beyond the band, dropped).
 //! 4. **Clean up**: consecutive duplicate vertices are removed; a polygon with a non-finite
 //!    coordinate or colour, fewer than 3 distinct vertices, or `|area| <` [`MIN_AREA`] px² is
 //!    counted `degenerate` and skipped. A polygon whose projection is not convex (a non-planar
@@ -67,6 +76,8 @@
 //! Scratch buffers live in one `Projector` per call and are reused for every polygon: the only
 //! per-polygon allocation is the output vertex list.
 
+use std::collections::HashMap;
+
 use glam::{DMat4, DVec2, DVec3, Vec3};
 
 use crate::geometry::clip::{is_convex, signed_area};
@@ -78,6 +89,12 @@ use crate::scene::{Material, Mesh, Projection, Scene};
 /// Polygons (and fan pieces) whose absolute shoelace area is below this, in px², are
 /// degenerate and skipped.
 pub const MIN_AREA: f64 = 1e-12;
+
+/// How far beyond the image, in pixels, polygons are clipped (the guard band): far enough
+/// that no filter footprint reaches it, near enough that differences of coordinates keep
+/// their precision (at 2¹⁶ px an `f64` difference is exact to 1.5e-11 px; measured, a
+/// wedge whose sides end 10⁸ px away drew 4e-7 off the same wedge ending 200 px away).
+pub const GUARD_BAND: f64 = 65536.0;
 
 /// Projects `scene` for a `width × height` image.
 pub fn project(scene: &Scene, width: u32, height: u32) -> ScreenScene {
@@ -331,6 +348,13 @@ struct Projector {
     points: Vec<DVec2>,
     /// Samples for [`Plane::fit`].
     samples: Vec<(DVec2, f64)>,
+    /// The guard band's rectangle, `[lo, hi]` in x and y.
+    guard: (DVec2, DVec2),
+    /// Keys of guard-clip vertices by (smaller edge key, larger edge key, side), so that
+    /// two polygons cutting a shared edge get one vertex key.
+    guard_keys: HashMap<(u32, u32, u8), u32>,
+    /// Guard-clip output.
+    guarded: Vec<Projected>,
 }
 
 impl Projector {
@@ -345,6 +369,12 @@ impl Projector {
             screen: Vec::new(),
             points: Vec::new(),
             samples: Vec::new(),
+            guard: (
+                DVec2::splat(-GUARD_BAND),
+                2.0 * lens.center + DVec2::splat(GUARD_BAND),
+            ),
+            guard_keys: HashMap::new(),
+            guarded: Vec::new(),
         }
     }
 
@@ -411,6 +441,21 @@ impl Projector {
         if !self.project_clipped() {
             self.stats.degenerate += 1;
             return;
+        }
+        let (lo, hi) = self.guard;
+        if self
+            .screen
+            .iter()
+            .any(|v| !(v.pos.cmpge(lo).all() && v.pos.cmple(hi).all()))
+        {
+            self.stats.guard_clipped += 1;
+            for side in 0..4 {
+                self.clip_to_guard(side);
+            }
+            if self.screen.len() < 3 {
+                // Wholly beyond the band: nothing of it can reach the image.
+                return;
+            }
         }
         let n = self.screen.len();
         self.points.clear();
@@ -541,6 +586,60 @@ impl Projector {
             self.clipped.clear();
         }
         std::mem::swap(&mut self.poly, &mut self.clipped);
+    }
+
+    /// Sutherland–Hodgman of `self.screen` against side `side` of the guard band (0: left,
+    /// 1: right, 2: top, 3: bottom), interpolating from the endpoint inside (see the module
+    /// doc); the result replaces `self.screen` (emptied when fewer than 3 vertices remain).
+    fn clip_to_guard(&mut self, side: u8) {
+        let (lo, hi) = self.guard;
+        let (axis, limit, keep_above) = match side {
+            0 => (0, lo.x, true),
+            1 => (0, hi.x, false),
+            2 => (1, lo.y, true),
+            _ => (1, hi.y, false),
+        };
+        let inside = |v: &Projected| {
+            let c = v.pos[axis];
+            if keep_above { c - limit } else { limit - c }
+        };
+        self.guarded.clear();
+        let n = self.screen.len();
+        for k in 0..n {
+            let (p, q) = (self.screen[k], self.screen[(k + 1) % n]);
+            let (sp, sq) = (inside(&p), inside(&q));
+            if sp >= 0.0 {
+                self.guarded.push(p);
+            }
+            if (sp < 0.0 && sq > 0.0) || (sp > 0.0 && sq < 0.0) {
+                let (a, b, sa, sb) = if sp > 0.0 {
+                    (p, q, sp, sq)
+                } else {
+                    (q, p, sq, sp)
+                };
+                let t = sa / (sa - sb);
+                let mut pos = a.pos + t * (b.pos - a.pos);
+                pos[axis] = limit;
+                let edge = (p.key.min(q.key), p.key.max(q.key), side);
+                let next_key = &mut self.next_key;
+                let key = *self.guard_keys.entry(edge).or_insert_with(|| {
+                    let key = *next_key;
+                    *next_key = next_key.wrapping_add(1);
+                    key
+                });
+                self.guarded.push(Projected {
+                    pos,
+                    z: a.z + t * (b.z - a.z),
+                    front: a.front + (t as f32) * (b.front - a.front),
+                    back: a.back + (t as f32) * (b.back - a.back),
+                    key,
+                });
+            }
+        }
+        if self.guarded.len() < 3 {
+            self.guarded.clear();
+        }
+        std::mem::swap(&mut self.screen, &mut self.guarded);
     }
 
     /// Projects `self.poly` into `self.screen`, dropping consecutive duplicates; false when a

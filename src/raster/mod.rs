@@ -17,6 +17,7 @@ use std::time::Duration;
 
 use crate::filter::Filter;
 use crate::geometry::ScreenScene;
+use crate::geometry::project::GUARD_BAND;
 use crate::imaging::LinearImage;
 
 /// The result of a render.
@@ -159,15 +160,18 @@ pub enum RenderError {
     Scene { polygon: usize, reason: String },
 }
 
-/// Checks what every method assumes of a [`ScreenScene`], as [`geometry::project`]
-/// (crate::geometry::project) produces it: each polygon has at least three vertices with
-/// finite positions, depths and colours, finite depth and colour planes, positive
+/// Checks what every method assumes of a [`ScreenScene`], as
+/// [`geometry::project`](crate::geometry::project) produces it: each polygon has at least
+/// three vertices with finite positions within [`GUARD_BAND`] of the image, finite depths and
+/// colours, finite depth and colour planes, positive
 /// (screen-clockwise) area and a convex outline; the ids are a permutation of the indices,
 /// and with `ids_in_order` (methods that tag edges) `polygons[k].id == k`.
 pub fn check_scene(scene: &ScreenScene, ids_in_order: bool) -> Result<(), RenderError> {
     let n = scene.polygons.len();
     let bad = |polygon: usize, reason: String| RenderError::Scene { polygon, reason };
     let mut seen = vec![false; n];
+    let lo = glam::DVec2::splat(-GUARD_BAND);
+    let hi = glam::DVec2::new(f64::from(scene.width), f64::from(scene.height)) + GUARD_BAND;
     for (k, poly) in scene.polygons.iter().enumerate() {
         let id = poly.id as usize;
         if id >= n || std::mem::replace(&mut seen[id], true) {
@@ -193,6 +197,22 @@ pub fn check_scene(scene: &ScreenScene, ids_in_order: bool) -> Result<(), Render
             return Err(bad(
                 k,
                 format!("vertex {v} has a NaN or infinite position, depth or colour"),
+            ));
+        }
+        if let Some(v) = poly
+            .vertices
+            .iter()
+            .position(|v| !(v.pos.cmpge(lo).all() && v.pos.cmple(hi).all()))
+        {
+            let p = poly.vertices[v].pos;
+            return Err(bad(
+                k,
+                format!(
+                    "vertex {v} at ({:e}, {:e}) lies beyond the guard band ({GUARD_BAND} px \
+                     around the image), where differences of coordinates lose precision; \
+                     geometry::project clips there",
+                    p.x, p.y
+                ),
             ));
         }
         let (d, c) = (&poly.depth, &poly.color);
