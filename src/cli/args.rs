@@ -48,6 +48,30 @@ pub struct SceneArgs {
     pub time: f64,
 }
 
+/// A byte count: a whole number with an optional binary unit, `K`, `M`, `G` or `T` (powers
+/// of 1024), optionally followed by `B` or `iB`: `8G`, `512MiB`, `1000000`.
+pub fn parse_bytes(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let t = t
+        .strip_suffix("iB")
+        .or_else(|| t.strip_suffix('B'))
+        .unwrap_or(t);
+    let (digits, shift) = match t.char_indices().last() {
+        Some((i, 'K' | 'k')) => (&t[..i], 10),
+        Some((i, 'M' | 'm')) => (&t[..i], 20),
+        Some((i, 'G' | 'g')) => (&t[..i], 30),
+        Some((i, 'T' | 't')) => (&t[..i], 40),
+        _ => (t, 0),
+    };
+    digits
+        .trim()
+        .parse::<u64>()
+        .ok()
+        .filter(|&n| n > 0)
+        .and_then(|n| n.checked_mul(1u64 << shift))
+        .ok_or_else(|| format!("`{s}` is not a positive byte count (e.g. 8G, 512M, 1000000)"))
+}
+
 /// Largest animation time accepted, in magnitude: far beyond any motion the built-in scenes
 /// show (they move by pixels per unit time), small enough that phases keep their precision.
 pub const MAX_TIME: f64 = 1e6;
@@ -125,6 +149,17 @@ mod tests {
         assert!("640".parse::<Size>().is_err());
         assert!("0x10".parse::<Size>().is_err());
         assert!("ax10".parse::<Size>().is_err());
+    }
+
+    #[test]
+    fn byte_counts_parse() {
+        assert_eq!(parse_bytes("8G"), Ok(8 << 30));
+        assert_eq!(parse_bytes("512MiB"), Ok(512 << 20));
+        assert_eq!(parse_bytes("3kB"), Ok(3 << 10));
+        assert_eq!(parse_bytes("1000000"), Ok(1_000_000));
+        for bad in ["", "0", "-1", "8X", "G", "99999999999T"] {
+            assert!(parse_bytes(bad).is_err(), "{bad}");
+        }
     }
 
     #[test]

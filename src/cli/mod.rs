@@ -21,6 +21,11 @@ struct Cli {
     /// Images do not depend on it.
     #[arg(long, global = true, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     threads: Option<u32>,
+    /// Memory a render may need, e.g. 8G (K, M, G, T: powers of 1024); a render whose
+    /// image-sized buffers would need more is refused before it starts. Default: the
+    /// physical memory or the process's limit, whichever is less.
+    #[arg(long, global = true, value_name = "BYTES", value_parser = args::parse_bytes)]
+    memory_limit: Option<u64>,
     #[command(subcommand)]
     command: Command,
 }
@@ -65,6 +70,7 @@ fn max_threads(cores: usize) -> usize {
 /// Parses the command line and runs the subcommand; errors are printed and exit non-zero.
 pub fn run() -> ExitCode {
     let cli = Cli::parse();
+    prefilter::raster::memory::set_memory_limit(cli.memory_limit);
     if let Some(n) = cli.threads {
         let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
         let most = max_threads(cores);

@@ -4,6 +4,7 @@
 
 pub mod bands;
 pub mod edges;
+pub mod memory;
 pub mod point;
 pub mod priority;
 pub mod records;
@@ -155,6 +156,9 @@ pub enum RenderError {
     /// A knob outside its documented range (see [`spec`]).
     #[error(transparent)]
     Knob(#[from] spec::KnobError),
+    /// The estimated memory exceeds the limit, or cannot be reserved (see [`memory`]).
+    #[error(transparent)]
+    Memory(#[from] memory::MemoryError),
     /// The screen scene breaks an invariant the methods rely on (see [`check_scene`]).
     #[error("scene polygon {polygon}: {reason}")]
     Scene { polygon: usize, reason: String },
@@ -347,10 +351,12 @@ impl Method {
     }
 
     /// Everything [`Method::render`] checks before it draws: the image size, every knob
-    /// ([`Method::check`]) and the scene ([`check_scene`]).
+    /// ([`Method::check`]), the memory its image-sized buffers need against the limit
+    /// ([`memory`]) and the scene ([`check_scene`]).
     pub fn validate(&self, scene: &ScreenScene) -> Result<(), RenderError> {
         check_image_size(scene.width, scene.height)?;
         self.check()?;
+        memory::check_memory(self, scene.width, scene.height)?;
         check_scene(scene, self.ids_in_order())
     }
 
