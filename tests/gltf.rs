@@ -9,6 +9,7 @@ use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
 use glam::{DVec3, Vec3};
+use prefilter::rng::SplitMix64;
 use prefilter::scene::gltf::{self, GltfError, LoadOptions, Loaded};
 use prefilter::scene::{Camera, Mesh, Projection};
 use proptest::prelude::*;
@@ -16,7 +17,7 @@ use serde_json::{Value, json};
 
 mod common;
 
-use common::{Doc, FLOAT, TempDir, UNSIGNED_BYTE, UNSIGNED_INT, UNSIGNED_SHORT};
+use common::{Doc, FLOAT, TempDir, UNSIGNED_BYTE, UNSIGNED_INT, UNSIGNED_SHORT, glb_bytes};
 
 fn load_bytes(bytes: &[u8]) -> Result<Loaded, GltfError> {
     gltf::load_slice(bytes, None, "test.gltf", &LoadOptions::DEFAULT)
@@ -1722,4 +1723,244 @@ fn mutated_external_buffer_never_panics() {
         std::fs::write(dir.join("rich.bin"), &bin).unwrap();
         must_not_panic(&json, Some(dir.path())).unwrap();
     }
+}
+
+/// Fuzz finds kept as regression inputs: every file in `tests/fuzz-finds/` (crashes of the
+/// mutation loop below or of the libFuzzer target, `fuzz/`), each loaded as a `.glb` or
+/// `.gltf` by its contents.
+fn kept_finds() -> Vec<(String, Vec<u8>)> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz-finds");
+    let mut finds: Vec<_> = std::fs::read_dir(&dir)
+        .map(|entries| {
+            entries
+                .map(|e| e.unwrap().path())
+                .filter(|p| p.extension().is_some_and(|e| e == "bin"))
+                .map(|p| (p.display().to_string(), std::fs::read(&p).unwrap()))
+                .collect()
+        })
+        .unwrap_or_default();
+    finds.sort();
+    finds
+}
+
+#[test]
+fn kept_fuzz_finds_are_refused_without_a_panic() {
+    let finds = kept_finds();
+    assert!(
+        !finds.is_empty(),
+        "tests/fuzz-finds/ holds the fuzzers' finds"
+    );
+    for (name, bytes) in &finds {
+        must_not_panic(bytes, None).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+}
+
+/// A seed of the mutation loop: a GLB kept as its two chunks, so that edits of the JSON or
+/// the binary buffer can be put back into a well-formed container (or not), or a `.gltf`'s
+/// JSON.
+enum Seed {
+    Glb { json: Vec<u8>, bin: Vec<u8> },
+    Json(Vec<u8>),
+}
+
+/// The seed corpus: a rich file (sparse accessor, strip, colours, mirrored node, camera,
+/// light, extras) and a plain triangle, each as GLB and as data-URI JSON.
+fn fuzz_seeds() -> Vec<Seed> {
+    let glb = |d: &Doc| Seed::Glb {
+        json: serde_json::to_vec(&d.with_buffer(None)).unwrap(),
+        bin: d.bin.clone(),
+    };
+    let (rich, triangle) = (rich_doc(), triangle_doc());
+    vec![
+        glb(&rich),
+        glb(&triangle),
+        Seed::Json(rich.data_uri()),
+        Seed::Json(triangle.data_uri()),
+    ]
+}
+
+/// An input made from a seed by 1–8 edits: of a GLB's JSON (mostly numbers replaced, see
+/// [`replace_number`]) or binary chunk, reassembled into a well-formed container seven times
+/// in eight (else the container's bytes are edited too); of a `.gltf`'s JSON alike.
+fn fuzz_input(seeds: &[Seed], rng: &mut SplitMix64) -> Vec<u8> {
+    let pieces: Vec<&[u8]> = seeds
+        .iter()
+        .flat_map(|s| match s {
+            Seed::Glb { json, bin } => vec![json.as_slice(), bin.as_slice()],
+            Seed::Json(json) => vec![json.as_slice()],
+        })
+        .collect();
+    let edits = 1 + rng.next_u64() % 8;
+    match &seeds[(rng.next_u64() % seeds.len() as u64) as usize] {
+        Seed::Glb { json, bin } => {
+            let (mut json, mut bin) = (json.clone(), bin.clone());
+            for _ in 0..edits {
+                match rng.next_u64() % 8 {
+                    0 | 1 => fuzz_edit(&mut bin, &pieces, rng),
+                    2 => fuzz_edit(&mut json, &pieces, rng),
+                    _ => replace_number(&mut json, rng),
+                }
+            }
+            let mut bytes = glb_bytes(&json, &bin);
+            if rng.next_u64().is_multiple_of(8) {
+                fuzz_edit(&mut bytes, &pieces, rng);
+            }
+            bytes
+        }
+        Seed::Json(json) => {
+            let mut json = json.clone();
+            for _ in 0..edits {
+                match rng.next_u64() % 4 {
+                    0 => fuzz_edit(&mut json, &pieces, rng),
+                    _ => replace_number(&mut json, rng),
+                }
+            }
+            json
+        }
+    }
+}
+
+/// Replaces the number at or after a random place of JSON text by another one, mostly a small
+/// count or index (the text stays JSON, and most often stays glTF).
+fn replace_number(json: &mut Vec<u8>, rng: &mut SplitMix64) {
+    const NUMBERS: [&str; 18] = [
+        "0",
+        "1",
+        "2",
+        "3",
+        "4",
+        "5",
+        "6",
+        "7",
+        "8",
+        "12",
+        "16",
+        "36",
+        "255",
+        "65535",
+        "4294967295",
+        "0.5",
+        "-1",
+        "1e39",
+    ];
+    let number = |b: &u8| b.is_ascii_digit() || b"-+.eE".contains(b);
+    let from = (rng.next_u64() % (json.len() as u64 + 1)) as usize;
+    if let Some(start) = json[from..].iter().position(u8::is_ascii_digit) {
+        let mut start = from + start;
+        while start > 0 && number(&json[start - 1]) {
+            start -= 1;
+        }
+        let end = start + json[start..].iter().take_while(|b| number(b)).count();
+        let with = NUMBERS[(rng.next_u64() % NUMBERS.len() as u64) as usize];
+        json.splice(start..end, with.bytes());
+    }
+}
+
+/// One random edit of `bytes`: a bit flip, an interesting little-endian `u32` over an aligned
+/// word (lengths, counts and offsets of the GLB and the binary buffer), a JSON token spliced
+/// in, a range deleted or duplicated, or a piece of another seed spliced in.
+fn fuzz_edit(bytes: &mut Vec<u8>, pieces: &[&[u8]], rng: &mut SplitMix64) {
+    const WORDS: [u32; 8] = [0, 1, 3, 0xFF, 0xFFFF, 0x7FFF_FFFF, 0x8000_0000, u32::MAX];
+    const TOKENS: [&str; 14] = [
+        "0",
+        "-1",
+        "4294967295",
+        "1e39",
+        "99",
+        "[]",
+        "{}",
+        "null",
+        "\"x\"",
+        ",",
+        "3",
+        "1.5",
+        "\"../a.bin\"",
+        "\"data:application/octet-stream;base64,AAAA\"",
+    ];
+    let mut pick = |n: usize| (rng.next_u64() % n.max(1) as u64) as usize;
+    let len = bytes.len();
+    match pick(6) {
+        0 if len > 0 => {
+            let at = pick(len);
+            bytes[at] ^= 1 << pick(8);
+        }
+        1 if len >= 4 => {
+            let at = pick(len / 4) * 4;
+            bytes[at..at + 4].copy_from_slice(&WORDS[pick(WORDS.len())].to_le_bytes());
+        }
+        2 => {
+            let at = pick(len + 1);
+            let end = (at + pick(4)).min(len);
+            bytes.splice(at..end, TOKENS[pick(TOKENS.len())].bytes());
+        }
+        3 if len > 0 => {
+            let at = pick(len);
+            let end = (at + 1 + pick(64)).min(len);
+            bytes.drain(at..end);
+        }
+        4 if len > 0 => {
+            let at = pick(len);
+            let end = (at + 1 + pick(64)).min(len);
+            let piece = bytes[at..end].to_vec();
+            let to = pick(len + 1);
+            bytes.splice(to..to, piece);
+        }
+        _ => {
+            let other = pieces[pick(pieces.len())];
+            if !other.is_empty() {
+                let from = pick(other.len());
+                let piece = &other[from..(from + 1 + pick(256)).min(other.len())];
+                let at = pick(len + 1);
+                let end = (at + pick(piece.len() + 1)).min(len);
+                bytes.splice(at..end, piece.iter().copied());
+            }
+        }
+    }
+}
+
+/// The mutation loop: from seed `seed`, inputs made by [`fuzz_input`] until `done` says stop; every input must be refused or loaded without a panic. A panicking input is
+/// written to `target/fuzz-finds/` (copy it to `tests/fuzz-finds/` to keep it) and the loop
+/// fails at the end listing them. Returns the number of inputs tried.
+fn fuzz_loader(seed: u64, mut done: impl FnMut(u64) -> bool) -> u64 {
+    let seeds = fuzz_seeds();
+    let mut rng = SplitMix64(seed);
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("../fuzz-finds");
+    let mut finds = Vec::new();
+    let mut runs = 0;
+    while !done(runs) {
+        let bytes = fuzz_input(&seeds, &mut rng);
+        if must_not_panic(&bytes, None).is_err() {
+            std::fs::create_dir_all(&out).unwrap();
+            let path = out.join(format!("find-{seed:x}-{runs}.bin"));
+            std::fs::write(&path, &bytes).unwrap();
+            finds.push(path.display().to_string());
+        }
+        runs += 1;
+    }
+    assert!(finds.is_empty(), "the loader panicked on: {finds:#?}");
+    runs
+}
+
+#[test]
+fn fuzz_loader_briefly() {
+    fuzz_loader(0x5EED_F022, |runs| runs >= 3000);
+}
+
+/// The CI's fuzz run: the mutation loop for `PREFILTER_FUZZ_SECONDS` seconds (default 60),
+/// seeded by `PREFILTER_FUZZ_SEED` (default a fixed one), on the stable toolchain (the
+/// libFuzzer target in `fuzz/` needs nightly's sanitizer flags).
+#[test]
+#[ignore = "time-boxed fuzz run for CI: PREFILTER_FUZZ_SECONDS=60 cargo test --release --test gltf -- --ignored fuzz_loader_for_a_while"]
+fn fuzz_loader_for_a_while() {
+    let env = |name: &str, default: u64| {
+        std::env::var(name)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(default)
+    };
+    let seconds = env("PREFILTER_FUZZ_SECONDS", 60);
+    let seed = env("PREFILTER_FUZZ_SEED", 0xF022_C0DE);
+    let start = std::time::Instant::now();
+    let runs = fuzz_loader(seed, |_| start.elapsed().as_secs() >= seconds);
+    println!("fuzzed the glTF loader: {runs} inputs in {seconds} s from seed {seed:#x}, no panic");
 }
