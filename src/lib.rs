@@ -13,6 +13,7 @@ pub mod coverage;
 pub mod filter;
 pub mod geometry;
 pub mod imaging;
+#[cfg(feature = "lab")]
 pub mod lab;
 pub mod metrics;
 pub mod ordered;
