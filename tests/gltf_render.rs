@@ -246,14 +246,7 @@ fn pixel_triangles_doc() -> Doc {
     }
     d.json["materials"] = json!(materials);
     d.json["extensionsUsed"] = json!(["KHR_materials_unlit"]);
-    d.json["cameras"] = json!([{"type": "orthographic",
-        "orthographic": {"xmag": W / 2, "ymag": H / 2, "znear": 0.0, "zfar": 2000.0},
-        "extras": {"width": W, "height": H}}]);
-    let cn = d.push(
-        "nodes",
-        json!({"camera": 0, "translation": [0.0, 0.0, 1000.0]}),
-    );
-    d.root(cn);
+    d.pixel_camera(W, H);
     d.json["scenes"][0]["extras"] =
         json!({"background": [BACKGROUND.x, BACKGROUND.y, BACKGROUND.z]});
     d
@@ -512,6 +505,7 @@ fn lit_scene(mesh: Mesh, double_sided: bool, eye: Vec3, size: u32) -> Scene {
             base_color: Vec3::new(0.7, 0.6, 0.5),
             lit: true,
             double_sided,
+            emissive: Vec3::ZERO,
         }],
         camera: Camera::look_at(eye, Vec3::ZERO, 0.7, 0.5, Some(50.0)),
         lighting: Lighting {

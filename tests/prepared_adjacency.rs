@@ -242,6 +242,7 @@ fn build(w: &World, t: f32) -> Scene {
         base_color: vec3(0.8, 0.7, 0.6),
         lit: w.lit,
         double_sided: w.double_sided,
+        emissive: Vec3::ZERO,
     };
     let mut meshes = vec![mesh.clone()];
     if w.twin {

@@ -548,6 +548,7 @@ fn lit(base: Vec3) -> Material {
         base_color: base,
         lit: true,
         double_sided: false,
+        emissive: Vec3::ZERO,
     }
 }
 

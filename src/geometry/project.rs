@@ -15,7 +15,8 @@
 //! 1. **Shade** each vertex: lit materials use [`Lighting::shade`](crate::scene::Lighting::shade)
 //!    of `base_color · vertex_color` with the vertex normal, or the polygon's world-space
 //!    (Newell) face normal when the mesh has no normals; unlit ones show
-//!    `base_color · vertex_color` (vertex colour white by default). For double-sided lit
+//!    `base_color · vertex_color` (vertex colour white by default). Both add the material's
+//!    `emissive` (it does not depend on the light or the facing). For double-sided lit
 //!    materials the back colour (flipped normal) is carried too, so that the facing can be
 //!    decided later, on the screen.
 //! 2. **Clip** in camera space to `d ≥ znear` and, with a far plane, `d ≤ zfar`, where
@@ -527,15 +528,16 @@ impl Projector {
                     .copied()
                     .unwrap_or(face_normal);
                 let lighting = &ctx.scene.lighting;
-                let front = lighting.shade(base, normal);
+                let front = lighting.shade(base, normal) + material.emissive;
                 let back = if material.double_sided {
-                    lighting.shade(base, -normal)
+                    lighting.shade(base, -normal) + material.emissive
                 } else {
                     front
                 };
                 (front, back)
             } else {
-                (base, base)
+                let own = base + material.emissive;
+                (own, own)
             };
             if !(pos.is_finite() && front.is_finite() && back.is_finite()) {
                 return false;

@@ -110,6 +110,9 @@ pub struct Material {
     pub lit: bool,
     /// Rendered from both sides (not back-face culled).
     pub double_sided: bool,
+    /// Linear RGB light the surface emits (glTF `emissiveFactor` times
+    /// `KHR_materials_emissive_strength`), added after lighting, to unlit materials too.
+    pub emissive: Rgb,
 }
 
 impl Material {
@@ -119,6 +122,7 @@ impl Material {
             base_color,
             lit: false,
             double_sided: false,
+            emissive: Rgb::ZERO,
         }
     }
 }

@@ -185,6 +185,19 @@ impl Doc {
         n
     }
 
+    /// The orthographic camera of DESIGN §1 for a `w × h` image (world `(X, Y)` at pixel
+    /// `(X + w/2, h/2 − Y)`), on a root node at `Z = 1000`, the size in its extras.
+    pub fn pixel_camera(&mut self, w: u32, h: u32) {
+        self.json["cameras"] = json!([{"type": "orthographic",
+            "orthographic": {"xmag": w / 2, "ymag": h / 2, "znear": 0.0, "zfar": 2000.0},
+            "extras": {"width": w, "height": h}}]);
+        let cn = self.push(
+            "nodes",
+            json!({"camera": 0, "translation": [0.0, 0.0, 1000.0]}),
+        );
+        self.root(cn);
+    }
+
     pub fn root(&mut self, node: usize) {
         self.json["scenes"][0]["nodes"]
             .as_array_mut()

@@ -1,5 +1,6 @@
-//! Materials (`baseColorFactor`, `doubleSided`, `KHR_materials_unlit`) and the one directional
-//! light `KHR_lights_punctual` gives.
+//! Materials (`baseColorFactor`, `doubleSided`, `KHR_materials_unlit`, `emissiveFactor`,
+//! `KHR_materials_emissive_strength`) and the one directional light `KHR_lights_punctual`
+//! gives.
 
 use glam::{DVec3, Vec3};
 use gltf::json;
@@ -12,21 +13,7 @@ use crate::scene::{Lighting, Material};
 impl Loader<'_> {
     pub(super) fn material(&self, index: usize, m: &json::Material) -> Result<Material, GltfError> {
         let factor = m.pbr_metallic_roughness.base_color_factor.0;
-        if let Some(element) = factor.iter().position(|v| !v.is_finite()) {
-            return Err(GltfError::NonFinite {
-                file: self.file.to_owned(),
-                what: format!("baseColorFactor of material {index}"),
-                element,
-            });
-        }
-        // The specification bounds every component to [0, 1]; a file outside is refused
-        // rather than clamped, so that a wrong file is not drawn as a plausible picture.
-        if let Some(k) = factor.iter().position(|v| !(0.0..=1.0).contains(v)) {
-            return Err(self.invalid(format!(
-                "material {index}: baseColorFactor[{k}] is {:?}, outside [0, 1]",
-                factor[k]
-            )));
-        }
+        self.check_factor(index, "baseColorFactor", &factor)?;
         let [r, g, b, _] = factor;
         let base_color = Vec3::new(r, g, b);
         let unlit = m.extensions.as_ref().is_some_and(|e| e.unlit.is_some());
@@ -34,7 +21,46 @@ impl Loader<'_> {
             base_color,
             lit: !unlit,
             double_sided: m.double_sided,
+            emissive: self.emissive(index, m)?,
         })
+    }
+
+    /// Refuses a colour factor `name` of material `index` with a component that is not finite
+    /// or outside [0, 1]. The specification bounds every component to [0, 1]; a file outside
+    /// is refused rather than clamped, so that a wrong file is not drawn as a plausible picture.
+    fn check_factor(&self, index: usize, name: &str, factor: &[f32]) -> Result<(), GltfError> {
+        if let Some(element) = factor.iter().position(|v| !v.is_finite()) {
+            return Err(GltfError::NonFinite {
+                file: self.file.to_owned(),
+                what: format!("{name} of material {index}"),
+                element,
+            });
+        }
+        if let Some(k) = factor.iter().position(|v| !(0.0..=1.0).contains(v)) {
+            return Err(self.invalid(format!(
+                "material {index}: {name}[{k}] is {:?}, outside [0, 1]",
+                factor[k]
+            )));
+        }
+        Ok(())
+    }
+
+    /// `emissiveFactor` times `KHR_materials_emissive_strength` (finite, at least 0; default 1).
+    fn emissive(&self, index: usize, m: &json::Material) -> Result<Vec3, GltfError> {
+        let factor = m.emissive_factor.0;
+        self.check_factor(index, "emissiveFactor", &factor)?;
+        let strength = m
+            .extensions
+            .as_ref()
+            .and_then(|e| e.emissive_strength.as_ref())
+            .map_or(1.0, |s| s.emissive_strength.0);
+        if !(strength.is_finite() && strength >= 0.0) {
+            return Err(self.invalid(format!(
+                "material {index}: KHR_materials_emissive_strength is {strength:?}, not a finite \
+                 number of at least 0"
+            )));
+        }
+        Ok(Vec3::from(factor) * strength)
     }
 
     pub(super) fn lighting(

@@ -43,8 +43,13 @@
 //!    material boundary, which is tagged anyway. Vertices no kept triangle uses are dropped.
 //! 7. **Materials**: `baseColorFactor` (linear; alpha dropped; a component outside [0, 1],
 //!    which the specification forbids, is refused, not clamped), `doubleSided`,
-//!    `KHR_materials_unlit`. Primitives without a material get glTF's default material (white,
-//!    lit, single-sided), appended after the file's materials. `COLOR_0` becomes
+//!    `KHR_materials_unlit`, and `emissiveFactor` times `KHR_materials_emissive_strength`
+//!    (each factor in [0, 1], the strength finite and ≥ 0), added after lighting. Emission is
+//!    added to unlit materials too: their text ignores the PBR properties "related to lighting
+//!    or color", but exported unlit assets keep their colour there (black base colour, colour
+//!    in `emissiveFactor`), and showing it is what makes them recognisable. Primitives without
+//!    a material get glTF's default material (white, lit, single-sided, no emission), appended
+//!    after the file's materials. `COLOR_0` becomes
 //!    [`Mesh::colors`], a linear multiplier on the base colour, with or without a material.
 //! 8. **Light.** The first `KHR_lights_punctual` directional light in traversal order: it shines
 //!    down its node's `-Z`, so [`Lighting::to_light`] is the node's world `+Z`; its colour is
@@ -97,7 +102,11 @@ use traversal::estimate;
 
 /// Required extensions this loader understands; any other name in `extensionsRequired` is
 /// refused with [`GltfError::UnsupportedExtension`].
-pub const SUPPORTED_EXTENSIONS: &[&str] = &["KHR_lights_punctual", "KHR_materials_unlit"];
+pub const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_lights_punctual",
+    "KHR_materials_unlit",
+    "KHR_materials_emissive_strength",
+];
 
 /// Image size used when the camera's extras do not give one.
 pub const DEFAULT_SIZE: (u32, u32) = (512, 512);
@@ -431,6 +440,7 @@ impl<'a> Loader<'a> {
                             base_color: Vec3::ONE,
                             lit: true,
                             double_sided: false,
+                            emissive: Vec3::ZERO,
                         });
                         materials.len() - 1
                     }),

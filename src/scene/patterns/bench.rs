@@ -157,6 +157,7 @@ pub fn field_scene(
         base_color: Vec3::ONE,
         lit: true,
         double_sided: false,
+        emissive: Vec3::ZERO,
     });
     let mut mesh = Mesh::new(0);
     if nx > 0 && ny > 0 {
@@ -226,6 +227,7 @@ pub fn field_scene(
             base_color: color,
             lit: true,
             double_sided: false,
+            emissive: Vec3::ZERO,
         });
         let mut obj = Mesh::new(scene.materials.len() - 1);
         // Apex displaced sideways by the tilt; it is nearer than the base by `radius` world

@@ -74,6 +74,7 @@ pub fn build(width: u32, height: u32, _t: f64) -> Scene {
             base_color: Vec3::new(0.75, 0.75, 0.8),
             lit: true,
             double_sided: false,
+            emissive: Vec3::ZERO,
         }],
         camera: Camera::pixel_orthographic(width, height),
         lighting: Lighting::default(),

@@ -70,6 +70,7 @@ fn scene(width: u32, height: u32, t: f64, px_per_unit: f64) -> Scene {
             base_color: Vec3::new(0.8, 0.45, 0.2),
             lit: true,
             double_sided: false,
+            emissive: Vec3::ZERO,
         }],
         camera,
         lighting: Lighting::default(),
