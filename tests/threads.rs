@@ -53,24 +53,15 @@ fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
         .install(f)
 }
 
-/// Asserts that `render` gives the same bits and counters with 1, 2 and 4 threads and for
-/// every band height in `bands` (the first being the reference); returns how many pixels
-/// differ from the background (so the caller can check the scene drew something).
-fn check(what: &str, render: impl Fn(u32) -> Rendered + Sync) -> usize {
-    check_counting(
-        what,
-        |r| vec![r.stats.samples, r.stats.segments, r.stats.bytes],
-        render,
-    )
-}
-
 /// The counters of a banded z-buffer pass whose bytes count one band of scratch keys per
 /// thread, so that only its bytes depend on the thread count: samples and segments.
 fn drawing_counters(r: &Rendered) -> Vec<u64> {
     vec![r.stats.samples, r.stats.segments]
 }
 
-/// [`check`] comparing the counters `counters` picks.
+/// Asserts that `render` gives the same bits and the same `counters` with 1, 2 and 4 threads
+/// and for every band height (unbanded being the reference); returns how many pixels differ
+/// from the background (so the caller can check the scene drew something).
 fn check_counting(
     what: &str,
     counters: impl Fn(&Rendered) -> Vec<u64>,
@@ -178,9 +169,13 @@ fn scanline_is_bit_identical_for_any_threads_and_bands() {
     let o = ScanlineOptions { subscanlines: 4 };
     for (name, s) in scenes() {
         for f in [Filter::Box, Filter::Mitchell] {
+            // Its bytes count one band of accumulators per thread, like the z-buffer passes.
             let what = format!("scanline {name} {f}");
             assert!(
-                check(&what, |b| Method::from(o).render_banded(&s, f, b).unwrap()) > 0,
+                check_counting(&what, drawing_counters, |b| Method::from(o)
+                    .render_banded(&s, f, b)
+                    .unwrap())
+                    > 0,
                 "{what}"
             );
         }

@@ -251,17 +251,21 @@ impl Filter {
         if t <= -r || t >= r {
             return 0.0;
         }
-        let u = t.abs();
         // ∫_{-r}^{-u} x h = -∫_u^r x h = ∫_0^u x h - ∫_0^r x h, the same for t and -t.
-        let from_zero = |u: f64| match self.pieces() {
+        self.moment_from_zero(t.abs()) - self.moment_from_zero(r)
+    }
+
+    /// `∫_0^u x·h` for `u ≥ 0`, piece by piece.
+    #[inline]
+    fn moment_from_zero(self, u: f64) -> f64 {
+        match self.pieces() {
             Some(pieces) => pieces
                 .iter()
                 .take_while(|p| u > p.lo)
                 .map(|p| p.moment_to(u.min(p.hi)))
                 .sum::<f64>(),
             None => gaussian::moment_from_zero(u),
-        };
-        from_zero(u) - from_zero(r)
+        }
     }
 
     /// The weight of the 1-D interval `[t0, t1]` (relative to the pixel centre):
@@ -274,6 +278,139 @@ impl Filter {
     /// Crow's equation (5) without the intensity.
     pub fn rect_weight(self, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
         self.interval_weight(x0, x1) * self.interval_weight(y0, y1)
+    }
+}
+
+/// `S(t)` and `M(t)` of a kernel together, equal bit for bit to [`Filter::partial_sum`] and
+/// [`Filter::first_moment`], with what does not depend on `t` — the antiderivatives'
+/// coefficients, their values at the pieces' lower ends, `∫_0^r x·h` — taken once: what a
+/// scanline splat evaluates at the ends of its segments.
+#[derive(Clone, Copy, Debug)]
+pub struct LineIntegrals {
+    filter: Filter,
+    r: f64,
+    /// The polynomial pieces (none for the Gaussian).
+    pieces: [PieceIntegrals; MAX_PIECES],
+    count: usize,
+    /// `∫_0^r x·h`.
+    moment_r: f64,
+}
+
+/// Most pieces of a kernel.
+const MAX_PIECES: usize = 2;
+const _: () = assert!(
+    BOX_PIECES.len() <= MAX_PIECES
+        && TENT1_PIECES.len() <= MAX_PIECES
+        && TENT2_PIECES.len() <= MAX_PIECES
+        && MITCHELL_PIECES.len() <= MAX_PIECES
+);
+
+/// A [`Piece`]'s antiderivatives, their coefficients divided out: the same operations as
+/// [`Piece::integral_to`] and [`Piece::moment_to`] give the same values.
+#[derive(Clone, Copy, Debug, Default)]
+struct PieceIntegrals {
+    lo: f64,
+    hi: f64,
+    /// `c₀, c₁/2, c₂/3, c₃/4` and the antiderivative at `lo`.
+    s: [f64; 4],
+    s_lo: f64,
+    /// `c₀/2, c₁/3, c₂/4, c₃/5` and the antiderivative at `lo`.
+    m: [f64; 4],
+    m_lo: f64,
+}
+
+impl PieceIntegrals {
+    fn new(p: &Piece) -> Self {
+        let c = &p.coeffs;
+        let mut out = Self {
+            lo: p.lo,
+            hi: p.hi,
+            s: [c[0], c[1] / 2.0, c[2] / 3.0, c[3] / 4.0],
+            m: [c[0] / 2.0, c[1] / 3.0, c[2] / 4.0, c[3] / 5.0],
+            ..Self::default()
+        };
+        out.s_lo = out.s_anti(p.lo);
+        out.m_lo = out.m_anti(p.lo);
+        out
+    }
+
+    #[inline]
+    fn s_anti(&self, x: f64) -> f64 {
+        let k = &self.s;
+        (((k[3] * x + k[2]) * x + k[1]) * x + k[0]) * x
+    }
+
+    #[inline]
+    fn m_anti(&self, x: f64) -> f64 {
+        let k = &self.m;
+        (((k[3] * x + k[2]) * x + k[1]) * x + k[0]) * x * x
+    }
+}
+
+impl LineIntegrals {
+    /// The integrals of `filter`.
+    pub fn new(filter: Filter) -> Self {
+        let r = filter.radius();
+        let mut pieces = [PieceIntegrals::default(); MAX_PIECES];
+        let all = filter.pieces().unwrap_or(&[]);
+        for (p, q) in pieces.iter_mut().zip(all) {
+            *p = PieceIntegrals::new(q);
+        }
+        Self {
+            filter,
+            r,
+            pieces,
+            count: all.len(),
+            moment_r: filter.moment_from_zero(r),
+        }
+    }
+
+    /// The kernel's radius `r`.
+    pub fn radius(&self) -> f64 {
+        self.r
+    }
+
+    /// `(S(t), M(t))`.
+    #[inline]
+    pub fn at(&self, t: f64) -> (f64, f64) {
+        if t <= -self.r {
+            return (0.0, 0.0);
+        }
+        if t >= self.r {
+            return (1.0, 0.0);
+        }
+        let u = t.abs();
+        let pieces = &self.pieces[..self.count];
+        let (half, moment) = match self.filter {
+            Filter::Gaussian => (
+                gaussian::integral_from_zero(u),
+                gaussian::moment_from_zero(u),
+            ),
+            _ => {
+                let half = if self.filter == Filter::Box {
+                    u.min(BOX_PIECES[0].hi)
+                } else {
+                    let mut acc = 0.0;
+                    for p in pieces {
+                        if u <= p.lo {
+                            break;
+                        }
+                        acc += p.s_anti(u.min(p.hi)) - p.s_lo;
+                    }
+                    acc
+                };
+                let moment = pieces
+                    .iter()
+                    .take_while(|p| u > p.lo)
+                    .map(|p| p.m_anti(u.min(p.hi)) - p.m_lo)
+                    .sum::<f64>();
+                (half, moment)
+            }
+        };
+        (
+            if t >= 0.0 { 0.5 + half } else { 0.5 - half },
+            moment - self.moment_r,
+        )
     }
 }
 
@@ -371,6 +508,19 @@ mod tests {
     fn erf_matches_known_values() {
         assert!((gaussian::erf(0.5) - 0.520_499_877_813_046_5).abs() < 1e-14);
         assert!((gaussian::erf(2.0) - 0.995_322_265_018_952_7).abs() < 1e-14);
+    }
+
+    #[test]
+    fn line_integrals_are_the_partial_sum_and_moment_bit_for_bit() {
+        for f in Filter::ALL {
+            let line = LineIntegrals::new(f);
+            for k in -300..=300 {
+                let t = k as f64 * 0.00731;
+                let (s, m) = line.at(t);
+                assert_eq!(s.to_bits(), f.partial_sum(t).to_bits(), "{f} S({t})");
+                assert_eq!(m.to_bits(), f.first_moment(t).to_bits(), "{f} M({t})");
+            }
+        }
     }
 
     #[test]
