@@ -163,6 +163,9 @@ pub struct PolygonShapes {
     pub(super) facing: Vec<Facing>,
     /// The interpenetration search's bins, when the options ask for it.
     pub(super) bins: Option<TileBins>,
+    /// Polygons whose geometry an earlier one has ([`same_geometry`]), which the
+    /// interpenetration search skips (zero when it does not run).
+    pub duplicates: usize,
 }
 
 /// Polygons whose boxes span more tiles than this are searched by depth over the whole
@@ -301,9 +304,11 @@ impl PolygonShapes {
                 ((shape, small), (poly.facing, (r, (key, fp))))
             })
             .unzip();
+        let mut duplicate_count = 0;
         let bins = options.intersections.then(|| {
             let tiles = tiles_x * tiles_y;
             let duplicate = duplicates(scene, &fingerprints);
+            duplicate_count = duplicate.iter().filter(|&&d| d).count();
             let span =
                 |r: &[u32; 4]| (r[1] + 1).saturating_sub(r[0]) * (r[3] + 1).saturating_sub(r[2]);
             let mut big = Vec::new();
@@ -350,6 +355,7 @@ impl PolygonShapes {
             small,
             facing,
             bins,
+            duplicates: duplicate_count,
         }
     }
 
