@@ -221,7 +221,7 @@ fn mesh_alone(scene: &Scene, k: usize) -> Scene {
     let mut alone = flat_scene(scene.width, scene.height, scene.background);
     alone
         .materials
-        .push(scene.materials[scene.meshes[k].material].clone());
+        .push(scene.materials[scene.meshes[k].material]);
     let mut mesh = scene.meshes[k].clone();
     mesh.material = 0;
     alone.meshes.push(mesh);
