@@ -7,7 +7,8 @@
 //! cargo run --release --example render_gltf            # writes and renders a demo .glb
 //! ```
 //!
-//! Without an argument it first writes a small demo file to the system temp directory: a
+//! Without an argument it first writes a small demo file, `prefilter-demo.glb`, into the working
+//! folder (and renders it to `prefilter-demo.png` beside it): a
 //! smooth UV sphere (shared vertices and normals, so only its silhouette is tagged) in front of
 //! a flat orange square, a perspective camera whose `extras` give the image size, one
 //! `KHR_lights_punctual` directional light and a background in the scene's `extras`.
@@ -27,7 +28,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let input = match args.next() {
         Some(path) => PathBuf::from(path),
         None => {
-            let path = std::env::temp_dir().join("prefilter-demo.glb");
+            let path = PathBuf::from("prefilter-demo.glb");
             std::fs::write(&path, demo_glb())?;
             println!("wrote demo scene {}", path.display());
             path
@@ -36,7 +37,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let output = args
         .next()
         .map_or_else(|| input.with_extension("png"), PathBuf::from);
-    let filter: Filter = args.next().as_deref().unwrap_or("tent1").parse()?;
+    let filter: Filter = args.next().as_deref().unwrap_or("box").parse()?;
 
     let loaded = gltf::load(&input, &LoadOptions::DEFAULT)?;
     let scene = &loaded.scene;

@@ -1,18 +1,22 @@
-//! The public render API refuses every bad input with a typed error before it draws: knobs
-//! outside their documented ranges, image sizes, and screen scenes that break the methods'
-//! invariants. No input reaches a panic (a property test throws random scenes and knobs at
-//! every method).
+//! The public library API. Rendering refuses every bad input with a typed error before it
+//! draws: knobs outside their documented ranges, image sizes, and screen scenes that break the
+//! methods' invariants; no input reaches a panic (a property test throws random scenes and
+//! knobs at every method). Scenes of one's own: the world-scene builder, and indexed 2-D
+//! triangles whose shared edges stay shared (untagged).
 
 use glam::{DVec2, Vec3};
 use prefilter::coverage::CoverageMode;
 use prefilter::filter::Filter;
 use prefilter::geometry::ScreenScene;
+use prefilter::geometry::adjacency::Adjacency;
+use prefilter::geometry::project_prepared;
 use prefilter::raster::priority::PriorityOptions;
 use prefilter::raster::records::RecordsOptions;
 use prefilter::raster::reference::ReferenceOptions;
 use prefilter::raster::scanline::ScanlineOptions;
 use prefilter::raster::supersample::{DownFilter, SamplePattern, SupersampleOptions};
 use prefilter::raster::{MAX_PIXELS, Method, RenderError};
+use prefilter::scene::{Material, Mesh, Scene};
 use proptest::prelude::*;
 
 /// A small scene every method renders: two overlapping triangles.
@@ -350,4 +354,259 @@ proptest! {
             prop_assert_eq!(rendered.image.pixels.len(), scene.pixel_count());
         }
     }
+}
+
+/// A `cells × cells` grid of quads over a `size²` image, two triangles each, sharing vertices;
+/// the colour a linear ramp in x.
+fn ramp_grid(size: u32, cells: u32) -> ScreenScene {
+    let step = f64::from(size) / f64::from(cells);
+    let n = cells + 1;
+    let mut positions = Vec::new();
+    let mut colors = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let p = DVec2::new(f64::from(i) * step, f64::from(j) * step);
+            positions.push(p);
+            colors.push(Vec3::splat((p.x / f64::from(size)) as f32));
+        }
+    }
+    let depths = vec![0.5; positions.len()];
+    let mut triangles = Vec::new();
+    for j in 0..cells {
+        for i in 0..cells {
+            let v = j * n + i;
+            triangles.push([v, v + 1, v + n + 1]);
+            triangles.push([v, v + n + 1, v + n]);
+        }
+    }
+    let mut s = ScreenScene::new(size, size, Vec3::ZERO);
+    let ids = s
+        .push_indexed(&positions, &depths, &colors, &triangles)
+        .unwrap();
+    assert_eq!(ids.len(), triangles.len());
+    s
+}
+
+#[test]
+fn indexed_triangles_share_their_edges_so_only_the_outline_is_tagged() {
+    let (size, cells) = (48, 6);
+    let s = ramp_grid(size, cells);
+    let rendered = Method::Records(RecordsOptions::DEFAULT)
+        .render(&s, Filter::Tent2)
+        .unwrap();
+    // Only the pixels whose footprint (radius 1 for tent2) meets the outline are tagged: the
+    // two rows and columns along each side, not the 6 × 6 × 3 interior edges.
+    let border = 4 * (size - 2) * 2;
+    assert!(
+        rendered.stats.tagged_pixels <= u64::from(border),
+        "{} tagged, the outline has {border}",
+        rendered.stats.tagged_pixels
+    );
+    // Inside, the image is the ramp (point sampling of a linear colour is exact, DESIGN §6).
+    for (x, y) in [(10, 10), (24, 30), (37, 12)] {
+        let want = (f64::from(x) + 0.5) / f64::from(size);
+        let got = f64::from(rendered.image.get(x, y).x);
+        assert!((got - want).abs() < 1e-6, "({x}, {y}): {got} vs {want}");
+    }
+    // The same triangles with a colour of their own each (what separate polygons give) have
+    // every edge tagged.
+    let mut flat = ScreenScene::new(size, size, Vec3::ZERO);
+    for p in &s.polygons {
+        let points: Vec<DVec2> = p.vertices.iter().map(|v| v.pos).collect();
+        flat.push_flat(&points, 0.5, p.vertices[0].color).unwrap();
+    }
+    let tagged_flat = Method::Records(RecordsOptions::DEFAULT)
+        .render(&flat, Filter::Tent2)
+        .unwrap()
+        .stats
+        .tagged_pixels;
+    assert!(
+        tagged_flat > 3 * rendered.stats.tagged_pixels,
+        "{tagged_flat}"
+    );
+}
+
+#[test]
+fn indexed_triangles_are_checked() {
+    let mut s = ScreenScene::new(8, 8, Vec3::ZERO);
+    let p = [DVec2::ZERO, DVec2::new(4.0, 0.0), DVec2::new(0.0, 4.0)];
+    let c = [Vec3::ONE; 3];
+    let err = s.push_indexed(&p, &[0.5; 2], &c, &[[0, 1, 2]]).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("3 positions, 2 depths and 3 colours"),
+        "{err}"
+    );
+    let err = s
+        .push_indexed(&p, &[0.5; 3], &c, &[[0, 1, 2], [0, 1, 3]])
+        .unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("triangle 1: index 3 is out of range (3 vertices)"),
+        "{err}"
+    );
+    let mut nan = p;
+    nan[1].y = f64::NAN;
+    let err = s
+        .push_indexed(&nan, &[0.5; 3], &c, &[[0, 1, 2]])
+        .unwrap_err();
+    assert!(err.to_string().contains("vertex 1 has a NaN"), "{err}");
+    let err = s
+        .push_indexed(&p, &[0.5, 0.5, 1.5], &c, &[[0, 1, 2]])
+        .unwrap_err();
+    assert!(err.to_string().contains("vertex 2"), "{err}");
+    assert!(err.to_string().contains("a depth outside [0, 1]"), "{err}");
+    assert!(s.polygons.is_empty(), "nothing is appended on an error");
+    // Either winding; a zero-area triangle is skipped.
+    let ids = s
+        .push_indexed(&p, &[0.5; 3], &c, &[[0, 2, 1], [0, 1, 2], [0, 0, 1]])
+        .unwrap();
+    assert_eq!(ids, [0, 1]);
+    Method::Records(RecordsOptions::DEFAULT)
+        .render(&s, Filter::Box)
+        .unwrap();
+}
+
+#[test]
+fn push_flat_uses_one_key_per_vertex() {
+    // One fresh key per vertex, so keys last for 2³² vertices (64 per polygon ran out after
+    // 67 M polygons, and the multiplication overflowed).
+    let mut s = ScreenScene::new(8, 8, Vec3::ZERO);
+    for k in 0..1000 {
+        let x = f64::from(k % 7);
+        s.push_flat(
+            &[
+                DVec2::new(x, 0.0),
+                DVec2::new(x + 1.0, 0.0),
+                DVec2::new(x, 1.0),
+            ],
+            0.5,
+            Vec3::ONE,
+        )
+        .unwrap();
+    }
+    let mut keys: Vec<u32> = s
+        .polygons
+        .iter()
+        .flat_map(|p| p.vertices.iter().map(|v| v.key))
+        .collect();
+    keys.sort_unstable();
+    keys.dedup();
+    assert_eq!(keys.len(), 3000);
+    assert_eq!(keys[keys.len() - 1] - keys[0], 2999);
+}
+
+#[test]
+fn fresh_keys_wrap_below_zero_and_shared_edges_still_weld() {
+    // Keys count down and wrap: a scene whose keys reached 0 (after 2³² vertices) takes
+    // more polygons without an overflow, and their shared edges are found (vertices are
+    // welded by value; keys only speed it up).
+    let v = DVec2::new;
+    let mut s = ScreenScene::new(8, 8, Vec3::ZERO);
+    let colour = Vec3::splat(0.5);
+    s.push_flat(&[v(0.0, 0.0), v(4.0, 0.0), v(0.0, 4.0)], 0.5, colour)
+        .unwrap();
+    for (k, vertex) in s.polygons[0].vertices.iter_mut().enumerate() {
+        vertex.key = 2 - k as u32;
+    }
+    s.push_flat(&[v(4.0, 0.0), v(4.0, 4.0), v(0.0, 4.0)], 0.5, colour)
+        .unwrap();
+    s.push_flat(&[v(4.0, 0.0), v(8.0, 0.0), v(4.0, 4.0)], 0.5, colour)
+        .unwrap();
+    let keys = |p: usize| -> Vec<u32> { s.polygons[p].vertices.iter().map(|v| v.key).collect() };
+    assert_eq!(keys(1), [u32::MAX, u32::MAX - 1, u32::MAX - 2]);
+    assert_eq!(keys(2), [u32::MAX - 3, u32::MAX - 4, u32::MAX - 5]);
+    let adjacency = Adjacency::of(&s);
+    let across = |p: u32| -> Vec<u32> {
+        adjacency
+            .neighbours(p)
+            .iter()
+            .copied()
+            .filter(|&q| q != u32::MAX)
+            .collect()
+    };
+    assert_eq!(across(0), [1]);
+    assert_eq!(across(1).len(), 2);
+    assert_eq!(across(2), [1]);
+}
+
+#[test]
+fn indexed_batches_take_fresh_keys_below_the_whole_batch() {
+    // The last triangle of a batch need not hold its least key: the next batch still starts
+    // below every key of the one before.
+    let mut s = ScreenScene::new(16, 16, Vec3::ZERO);
+    let p = [
+        DVec2::new(0.0, 0.0),
+        DVec2::new(8.0, 0.0),
+        DVec2::new(0.0, 8.0),
+        DVec2::new(8.0, 8.0),
+        DVec2::new(16.0, 16.0),
+    ];
+    let c = [Vec3::ONE; 5];
+    s.push_indexed(&p, &[0.5; 5], &c, &[[1, 4, 3], [0, 1, 2]])
+        .unwrap();
+    let first: Vec<u32> = s
+        .polygons
+        .iter()
+        .flat_map(|q| q.vertices.iter().map(|v| v.key))
+        .collect();
+    let least = *first.iter().min().unwrap();
+    s.push_flat(&p[..3], 0.5, Vec3::X).unwrap();
+    let last = s.polygons.last().unwrap();
+    assert!(
+        last.vertices.iter().all(|v| v.key < least),
+        "{first:?} then {:?}",
+        last.vertices
+    );
+}
+
+/// A world triangle of half-width `r` about the origin, in the plane z = 0.
+fn triangle_mesh(r: f32) -> Mesh {
+    let mut tri = Mesh::new(0);
+    tri.push_polygon_at(&[
+        Vec3::new(-r, -r / 2.0, 0.0),
+        Vec3::new(r, -r / 2.0, 0.0),
+        Vec3::new(0.0, r * 0.75, 0.0),
+    ]);
+    tri
+}
+
+#[test]
+fn appending_drops_a_prepared_adjacency_list() {
+    let scene = Scene::builder(16, 12)
+        .mesh(triangle_mesh(6.0), Material::unlit(Vec3::ONE))
+        .build();
+    let mut screen = project_prepared(&scene, 16, 12, true);
+    assert!(screen.adjacency.is_some());
+    screen
+        .push_flat(
+            &[DVec2::ZERO, DVec2::new(3.0, 0.0), DVec2::new(0.0, 3.0)],
+            0.2,
+            Vec3::X,
+        )
+        .unwrap();
+    assert!(screen.adjacency.is_none());
+}
+
+#[test]
+fn a_built_scene_renders_at_the_size_given_once() {
+    let tri = triangle_mesh(20.0);
+    let scene = Scene::builder(64, 48)
+        .background(Vec3::splat(0.25))
+        .mesh(tri.clone(), Material::unlit(Vec3::ONE))
+        .build();
+    for spec in ["point", "records", "scanline/4", "priority"] {
+        let method: Method = spec.parse().unwrap();
+        let rendered = prefilter::render(&scene, &method, Filter::Box).unwrap();
+        let image = &rendered.image;
+        assert_eq!((image.width, image.height), (64, 48), "{spec}");
+        // World (0, 0) is pixel (32, 24) (the 1:1 camera): inside the white triangle.
+        assert_eq!(image.get(32, 24), Vec3::ONE, "{spec}");
+        assert_eq!(image.get(1, 1), Vec3::splat(0.25), "{spec}");
+    }
+    let empty = Scene::builder(0, 48)
+        .mesh(tri, Material::unlit(Vec3::ONE))
+        .build();
+    let err = prefilter::render(&empty, &Method::Point, Filter::Box).unwrap_err();
+    assert!(matches!(err, RenderError::Size(_)), "{err}");
 }

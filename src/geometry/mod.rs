@@ -9,6 +9,7 @@ use crate::scene::Scene;
 pub mod adjacency;
 pub mod clip;
 pub mod floor;
+pub mod indexed;
 pub mod polygon;
 pub mod project;
 pub mod tagging;

@@ -280,9 +280,30 @@ impl ScreenScene {
         self.width as usize * self.height as usize
     }
 
+    /// The key below every key of the last surface appended (`u32::MAX` for an empty scene):
+    /// keys of vertices appended in screen space count down from here, wrapping after 2³² of
+    /// them. Keys only speed the weld up (vertices are matched by value, DESIGN §6), so a
+    /// repeated key costs a comparison, never a wrong neighbour.
+    pub(super) fn next_fresh_key(&self) -> u32 {
+        let Some(last) = self.polygons.last() else {
+            return u32::MAX;
+        };
+        self.polygons
+            .iter()
+            .rev()
+            .take_while(|p| p.surface == last.surface)
+            .flat_map(|p| p.vertices.iter().map(|v| v.key))
+            .min()
+            .map_or(u32::MAX, |k| k.wrapping_sub(1))
+    }
+
     /// Appends a polygon given in screen space (pixel coordinates) with a constant colour and
     /// depth, putting its vertices in screen-clockwise order; returns its id, or `None` when it
-    /// is degenerate (zero area) or not convex. Keys are fresh. For tests and 2-D scenes.
+    /// is degenerate (zero area) or not convex. Keys are fresh (one per vertex, counting down
+    /// below the last surface's); the polygon is a surface of its own, and a prepared
+    /// adjacent-polygon list is dropped (the scene is no longer the projection it came
+    /// from). For tests and 2-D scenes; for 2-D meshes whose triangles share vertices, see
+    /// [`ScreenScene::push_indexed`].
     pub fn push_flat(&mut self, points: &[DVec2], z: f64, color: Rgb) -> Option<PolygonId> {
         let mut pts = points.to_vec();
         let area = super::clip::signed_area(&pts);
@@ -292,7 +313,8 @@ impl ScreenScene {
         if area < 0.0 {
             pts.reverse();
         }
-        let base_key = u32::MAX - (self.polygons.len() as u32 * 64 + 64);
+        let base_key = self.next_fresh_key();
+        self.adjacency = None;
         let id = self.polygons.len() as PolygonId;
         let vertices = pts
             .iter()
@@ -301,7 +323,7 @@ impl ScreenScene {
                 pos,
                 z,
                 color,
-                key: base_key + k as u32,
+                key: base_key.wrapping_sub(k as u32),
             })
             .collect();
         self.polygons.push(ScreenPolygon {

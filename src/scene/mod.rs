@@ -28,6 +28,75 @@ pub struct Scene {
     pub height: u32,
 }
 
+impl Scene {
+    /// A scene for a `width × height` image (the size is given here only), built by adding
+    /// meshes: at first no meshes, the 1:1 pixel camera
+    /// ([`Camera::pixel_orthographic`]: world `(X, Y)` at pixel `(X + W/2, H/2 − Y)`), the
+    /// default lighting and a black background.
+    ///
+    /// ```
+    /// use prefilter::prelude::*;
+    /// let mut tri = Mesh::new(0);
+    /// tri.push_polygon_at(&[Vec3::new(-20.0, -10.0, 0.0), Vec3::new(20.0, -10.0, 0.0), Vec3::new(0.0, 15.0, 0.0)]);
+    /// let scene = Scene::builder(64, 48).mesh(tri, Material::unlit(Vec3::ONE)).build();
+    /// let rendered = prefilter::render(&scene, &Method::Point, Filter::Box).unwrap();
+    /// assert_eq!(rendered.image.get(32, 24), Vec3::ONE);
+    /// ```
+    pub fn builder(width: u32, height: u32) -> SceneBuilder {
+        SceneBuilder {
+            scene: Scene {
+                meshes: Vec::new(),
+                materials: Vec::new(),
+                camera: Camera::pixel_orthographic(width, height),
+                lighting: Lighting::default(),
+                background: Vec3::ZERO,
+                width,
+                height,
+            },
+        }
+    }
+}
+
+/// Builds a [`Scene`] ([`Scene::builder`]); every setter states what it replaces.
+#[derive(Clone, Debug)]
+#[must_use = "a builder does nothing until `build`"]
+pub struct SceneBuilder {
+    scene: Scene,
+}
+
+impl SceneBuilder {
+    /// Adds `mesh`, drawn with `material` (its [`Mesh::material`] is set to it).
+    pub fn mesh(mut self, mut mesh: Mesh, material: Material) -> Self {
+        mesh.material = self.scene.materials.len();
+        self.scene.materials.push(material);
+        self.scene.meshes.push(mesh);
+        self
+    }
+
+    /// Replaces the 1:1 pixel camera.
+    pub fn camera(mut self, camera: Camera) -> Self {
+        self.scene.camera = camera;
+        self
+    }
+
+    /// Replaces the default light and ambient.
+    pub fn lighting(mut self, lighting: Lighting) -> Self {
+        self.scene.lighting = lighting;
+        self
+    }
+
+    /// Replaces the black background (linear RGB).
+    pub fn background(mut self, background: Rgb) -> Self {
+        self.scene.background = background;
+        self
+    }
+
+    /// The scene.
+    pub fn build(self) -> Scene {
+        self.scene
+    }
+}
+
 /// A mesh of convex, planar polygons sharing an indexed vertex array. Shared vertex indices
 /// are what the adjacent-polygon list (DESIGN §6) follows; vertices split where normals or
 /// colours jump mark creases and colour boundaries.
