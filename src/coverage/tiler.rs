@@ -274,6 +274,85 @@ impl RowIndices {
     }
 }
 
+/// The rows of a list of polygons, walked once by [`FilterTiler::rows_within`] and kept to be
+/// walked again: [`Self::rows`] gives the same [`Row`]s, bit for bit, without recomputing
+/// the queues, spans and interior runs. Holds each polygon's edge chains and, per row, its
+/// ranges (36 bytes).
+#[derive(Clone, Debug, Default)]
+pub struct RowCache {
+    /// Each polygon's left chain, then its right chain.
+    edges: Vec<EdgeBlock>,
+    /// Rows, polygon after polygon; queue ranges index `edges`.
+    rows: Vec<RowIndices>,
+    /// Rows of polygon `k`: `first[k]..first[k + 1]` (empty until the first push).
+    first: Vec<u32>,
+}
+
+impl RowCache {
+    /// Walks `poly` with [`FilterTiler::rows_within`], calling `visit` on each row, and keeps
+    /// the rows as the next polygon (polygons are numbered from 0 in the order pushed).
+    pub fn push(
+        &mut self,
+        tiler: &mut FilterTiler,
+        radius: f64,
+        poly: &[DVec2],
+        width: u32,
+        rows: std::ops::Range<u32>,
+        mut visit: impl FnMut(Row<'_>),
+    ) {
+        if self.first.is_empty() {
+            self.first.push(0);
+        }
+        let start = self.rows.len();
+        let l0 = self.edges.len() as u32;
+        let cache = &mut self.rows;
+        tiler.walk_rows(radius, poly, width, rows, |left, right, row| {
+            visit(row.with_edges(left, right));
+            let r0 = l0 + left.len() as u32;
+            cache.push(RowIndices {
+                left: [l0 + row.left[0], l0 + row.left[1]],
+                right: [r0 + row.right[0], r0 + row.right[1]],
+                ..row
+            });
+        });
+        // Rows come only from chains just built (a walk that returns early yields none).
+        if self.rows.len() > start {
+            self.edges.extend_from_slice(&tiler.left);
+            self.edges.extend_from_slice(&tiler.right);
+        }
+        self.first.push(self.rows.len() as u32);
+    }
+
+    /// Calls `visit` on the kept rows of polygon `k` whose `y` is in `within`, top to bottom.
+    #[inline]
+    pub fn rows(&self, k: usize, within: std::ops::Range<u32>, mut visit: impl FnMut(Row<'_>)) {
+        let rows = &self.rows[self.first[k] as usize..self.first[k + 1] as usize];
+        let from = rows.partition_point(|row| row.y < within.start);
+        for row in &rows[from..] {
+            if row.y >= within.end {
+                break;
+            }
+            visit(row.with_edges(&self.edges, &self.edges));
+        }
+    }
+
+    /// Gives back the spare capacity of the growing buffers, so that [`Self::bytes`] is what
+    /// is held.
+    pub fn shrink_to_fit(&mut self) {
+        self.edges.shrink_to_fit();
+        self.rows.shrink_to_fit();
+        self.first.shrink_to_fit();
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        use std::mem::size_of_val;
+        size_of_val(self.edges.as_slice())
+            + size_of_val(self.rows.as_slice())
+            + size_of_val(self.first.as_slice())
+    }
+}
+
 /// One row of a polygon's footprint, from [`FilterTiler::rows`].
 #[derive(Clone, Debug)]
 pub struct Row<'a> {
@@ -325,6 +404,72 @@ pub fn tile_reference(
             let f = coverage.eval(poly, DVec2::new(i as f64 + 0.5, j as f64 + 0.5));
             if f != 0.0 {
                 emit(i, j, f);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A row as plain data: everything [`Row`] gives, edges by their end points' bits.
+    fn describe(row: Row<'_>) -> (u32, std::ops::Range<u32>, std::ops::Range<u32>, Vec<u64>) {
+        let edges = row
+            .edges()
+            .flat_map(|e| [e.top.x, e.top.y, e.bottom.x, e.bottom.y].map(f64::to_bits))
+            .collect();
+        (row.y, row.span, row.interior, edges)
+    }
+
+    proptest::proptest! {
+        /// The cached rows of several polygons are the rows `rows_within` walks, bit for bit,
+        /// for any band and any window of rows within it.
+        #[test]
+        fn cached_rows_equal_the_walked_rows(
+            polygons in proptest::collection::vec(
+                (
+                    (-4.0f64..36.0, -4.0f64..36.0),
+                    (0.05f64..14.0, 0.05f64..14.0),
+                    proptest::collection::vec(0.0f64..std::f64::consts::TAU, 1..8),
+                ),
+                1..5,
+            ),
+            band in (0u32..32, 1u32..20),
+            within in (0u32..40, 0u32..40),
+            radius in 0usize..3,
+        ) {
+            let r = [0.5, 1.0, 2.0][radius];
+            let rows = band.0..(band.0 + band.1).min(32);
+            let points: Vec<Vec<DVec2>> = polygons
+                .iter()
+                .map(|(c, radii, angles)| {
+                    let mut a = angles.clone();
+                    a.sort_by(f64::total_cmp);
+                    a.iter()
+                        .map(|t| DVec2::new(c.0 + radii.0 * t.cos(), c.1 + radii.1 * t.sin()))
+                        .collect()
+                })
+                .collect();
+            let (mut tiler, mut cache) = (FilterTiler::new(), RowCache::default());
+            for (k, poly) in points.iter().enumerate() {
+                let mut visited = Vec::new();
+                cache.push(&mut tiler, r, poly, 32, rows.clone(), |row| visited.push(describe(row)));
+                let mut walked = Vec::new();
+                tiler.rows_within(r, poly, 32, rows.clone(), |row| walked.push(describe(row)));
+                proptest::prop_assert_eq!(&visited, &walked, "polygon {}", k);
+            }
+            let within = within.0.min(within.1)..within.0.max(within.1);
+            for (k, poly) in points.iter().enumerate() {
+                let mut cached = Vec::new();
+                cache.rows(k, within.clone(), |row| cached.push(describe(row)));
+                let mut walked = Vec::new();
+                tiler.rows_within(r, poly, 32, rows.clone(), |row| {
+                    if within.contains(&row.y) {
+                        walked.push(describe(row));
+                    }
+                });
+                proptest::prop_assert_eq!(cached, walked, "polygon {}", k);
             }
         }
     }

@@ -10,12 +10,13 @@
 //!
 //! Visibility of sub-samples is decided front to back by mask words when the depth ranges of
 //! overlapping fragments do not interleave, and per sub-sample with each fragment's depth
-//! plane when they do (interpenetrating surfaces cross inside the pixel). The tail
-//! ([`super::tail`]) and the background take what the kept fragments leave ([`super::band`]).
+//! plane when they do (interpenetrating surfaces cross inside the pixel). The tail aggregate
+//! resolves last, as one unit; what remains is background.
 
 use glam::Vec3;
 
-use super::fragment::Layer;
+use super::fragment::Fragment;
+use super::store::Tail;
 
 /// The sub-sample positions of a mask and the filter weight of each.
 pub trait SampleWeights {
@@ -41,24 +42,19 @@ pub struct Scratch {
     covered: Vec<u64>,
 }
 
-impl Scratch {
-    /// Bytes held.
-    pub fn bytes(&self) -> usize {
-        (self.unit_of.capacity() + self.unit_first.capacity()) * std::mem::size_of::<usize>()
-            + (self.unit_masks.capacity() + self.visible.capacity() + self.covered.capacity()) * 8
-    }
-}
-
-/// Resolves the kept fragments of one record: their colour (Σ weight · colour) and the weight
-/// they take. `fragments` are sorted nearest first, `masks` holds `samples.words()` words per
-/// fragment; `per_sample_depth` uses the fragments' depth planes where depths interleave.
+/// Resolves one record to a linear colour. `fragments` are sorted nearest first, `masks`
+/// holds `samples.words()` words per fragment; `per_sample_depth` uses the fragments' depth
+/// planes where depths interleave.
+#[allow(clippy::too_many_arguments)]
 pub fn resolve(
-    fragments: &[Layer],
+    fragments: &[Fragment],
     masks: &[u64],
+    tail: Option<(&Tail, &[u64])>,
     samples: &impl SampleWeights,
     per_sample_depth: bool,
+    background: Vec3,
     scratch: &mut Scratch,
-) -> (Vec3, f64) {
+) -> Vec3 {
     let w = samples.words();
     let n = fragments.len();
     let mask = |i: usize| &masks[i * w..(i + 1) * w];
@@ -164,7 +160,23 @@ pub fn resolve(
         taken += weight;
     }
 
-    (color, taken)
+    // 4. The tail, as one unit behind every kept fragment; then background.
+    if let Some((t, tail_mask)) = tail {
+        let wm = samples.weight(tail_mask);
+        if wm > 0.0 {
+            scratch.covered.clear();
+            scratch.covered.extend_from_slice(tail_mask);
+            for i in 0..n {
+                for (c, m) in scratch.covered.iter_mut().zip(mask(i)) {
+                    *c &= !m;
+                }
+            }
+            let weight = t.coverage.value() * samples.weight(&scratch.covered) / wm;
+            color += t.color() * weight as f32;
+            taken += weight;
+        }
+    }
+    color + background * (total - taken) as f32
 }
 
 fn disjoint(a: &[u64], b: &[u64]) -> bool {
@@ -177,8 +189,8 @@ fn or_into(dst: &mut [u64], src: &[u64]) {
 
 /// True when two fragments whose masks meet have depth ranges over the footprint that
 /// overlap in the opposite order to their sort order (so the order may flip inside).
-fn depths_interleave(fragments: &[Layer], masks: &[u64], w: usize, r: f32) -> bool {
-    let range = |f: &Layer| {
+fn depths_interleave(fragments: &[Fragment], masks: &[u64], w: usize, r: f32) -> bool {
+    let range = |f: &Fragment| {
         let spread = (f.dz_dx.abs() + f.dz_dy.abs()) * r;
         (f.depth - spread, f.depth + spread)
     };
