@@ -620,3 +620,33 @@ fn counts_in_messages_are_singular_for_one() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("(1 scene × 1 method × 1 filter)"), "{text}");
 }
+
+#[test]
+fn animate_warns_when_the_scene_is_still() {
+    let dir = TempDir::new("cli", "still");
+    for (scene, still) in [("behind-edge", true), ("slender-triangle", false)] {
+        let out_dir = dir.join(scene);
+        let out = prefilter(&[
+            "animate",
+            scene,
+            "--frames",
+            "2",
+            "--methods",
+            "point",
+            "--size",
+            "32x16",
+            "--reference-samples",
+            "16",
+            "-q",
+            "-o",
+            path_str(&out_dir),
+        ]);
+        let err = stderr(&out);
+        assert!(out.status.success(), "{scene}: {err}");
+        assert_eq!(
+            err.contains(&format!("warning: {scene} is a still scene")),
+            still,
+            "{scene}: {err}"
+        );
+    }
+}

@@ -8,6 +8,7 @@ use prefilter::filter::Filter;
 use prefilter::lab::animate::{AnimateOptions, animate_in};
 use prefilter::lab::manifest::RunOutcome;
 use prefilter::raster::reference::ReferenceOptions;
+use prefilter::scene::gltf::LoadOptions;
 use prefilter::scene::source::SceneSource;
 
 use prefilter::output::check_output_folder;
@@ -76,6 +77,14 @@ pub fn run(args: AnimateArgs) -> Result<(), Box<dyn std::error::Error>> {
         size: args.size.map(|Size(w, h)| (w, h)),
         reference_samples: args.reference_samples,
     };
+    if let Some(why) = still_scene(&source, options.size, args.step, args.frames)? {
+        eprintln!(
+            "warning: {} {why}: every frame is the same image, so flicker, crawl and temporal \
+             error are zero by construction (the animated built-in scenes are named in \
+             `prefilter animate --help`)",
+            source.name()
+        );
+    }
     let control = args.run.control();
     let progress = progress_bar(args.quiet);
     let (anim, rendered, written) = match animate_in(&dir, &source, &options, control, &progress)? {
@@ -114,4 +123,26 @@ pub fn run(args: AnimateArgs) -> Result<(), Box<dyn std::error::Error>> {
         dir.display()
     );
     Ok(())
+}
+
+/// Why the frames of `source` cannot differ, if they cannot: a glTF file is rendered without
+/// animation, and a built-in scene whose first, second and last frames are the same scene is
+/// still.
+fn still_scene(
+    source: &SceneSource,
+    size: Option<(u32, u32)>,
+    step: f64,
+    frames: usize,
+) -> Result<Option<&'static str>, Box<dyn std::error::Error>> {
+    if matches!(source, SceneSource::Gltf(_)) {
+        return Ok(Some("is a glTF file, rendered without animation"));
+    }
+    let options = LoadOptions::default();
+    let at = |t: f64| -> Result<String, Box<dyn std::error::Error>> {
+        Ok(format!("{:?}", source.load(size, t, &options)?))
+    };
+    let first = at(0.0)?;
+    let last = step * (frames - 1) as f64;
+    let still = at(step)? == first && at(last)? == first;
+    Ok(still.then_some("is a still scene"))
 }
