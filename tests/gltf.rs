@@ -1726,7 +1726,7 @@ fn mutated_external_buffer_never_panics() {
 }
 
 /// Fuzz finds kept as regression inputs: every file in `tests/fuzz-finds/` (crashes of the
-/// mutation loop below or of the libFuzzer target, `fuzz/`), each loaded as a `.glb` or
+/// mutation loop below or of the libFuzzer target, `tests/fuzz/`), each loaded as a `.glb` or
 /// `.gltf` by its contents.
 fn kept_finds() -> Vec<(String, Vec<u8>)> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz-finds");
@@ -1948,7 +1948,7 @@ fn fuzz_loader_briefly() {
 
 /// The CI's fuzz run: the mutation loop for `PREFILTER_FUZZ_SECONDS` seconds (default 60),
 /// seeded by `PREFILTER_FUZZ_SEED` (default a fixed one), on the stable toolchain (the
-/// libFuzzer target in `fuzz/` needs nightly's sanitizer flags).
+/// libFuzzer target in `tests/fuzz/` needs nightly's sanitizer flags).
 #[test]
 #[ignore = "time-boxed fuzz run for CI: PREFILTER_FUZZ_SECONDS=60 cargo test --release --test gltf -- --ignored fuzz_loader_for_a_while"]
 fn fuzz_loader_for_a_while() {

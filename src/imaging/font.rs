@@ -1,6 +1,6 @@
 //! Text for contact sheets and GIF labels (Crow's Fig. 14 shows its images side by side; ours
 //! name each one): DejaVu Sans, bundled with the crate (Bitstream Vera licence,
-//! `assets/fonts/DejaVuSans-LICENSE.txt`) so that no system font is needed, its outlines
+//! `src/imaging/fonts/DejaVuSans-LICENSE.txt`) so that no system font is needed, its outlines
 //! rasterized by `ab_glyph` into exact coverage and laid over the image in linear light.
 //! The charts use the same font (registered with plotters).
 
@@ -12,7 +12,7 @@ use super::LinearImage;
 use crate::scene::Rgb;
 
 /// The bundled font file (DejaVu Sans).
-pub static DEJAVU_SANS: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+pub static DEJAVU_SANS: &[u8] = include_bytes!("fonts/DejaVuSans.ttf");
 
 /// Pixel size of text at scale 1: the em is 12 px, capitals are about 9 px tall.
 pub const BASE_SIZE: f32 = 12.0;

@@ -14,7 +14,7 @@ fn git(args: &[&str]) -> Option<String> {
 }
 
 fn main() {
-    println!("cargo:rerun-if-changed=build.rs");
+    println!("cargo:rerun-if-changed=src/build.rs");
     let Some(commit) = git(&["rev-parse", "HEAD"]) else {
         return;
     };
