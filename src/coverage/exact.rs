@@ -17,7 +17,8 @@
 //! The Gaussian is not polynomial: its pieces are further cut at every multiple of
 //! [`GAUSSIAN_STEP`] in both `x - cx` and `y - cy` and integrated with
 //! [`GAUSSIAN_POINTS`]-point Gauss–Legendre; against a 24-point rule on ⅛-pixel pieces the
-//! edge terms agree to `4e-16` (measured by `gaussian_rule_is_converged`).
+//! edge terms agree to `1e-15` (measured by `gaussian_rule_is_converged`; 12 points gave
+//! `1.4e-14`).
 //!
 //! The box also has a plain closed form, the area of `P ∩ pixel` ([`box_coverage`], by
 //! [`clip::intersect`]); [`coverage`] uses the Green path for every kernel because it
@@ -34,7 +35,7 @@ use crate::geometry::clip;
 /// Extra cut spacing for the Gaussian, pixels.
 pub const GAUSSIAN_STEP: f64 = 1.5;
 /// Gauss–Legendre points per Gaussian piece.
-pub const GAUSSIAN_POINTS: usize = 12;
+pub const GAUSSIAN_POINTS: usize = 13;
 
 /// `F(P, c) = ∫∫_P h(x - cx) h(y - cy)` for a convex, positive-area polygon `poly`.
 pub fn coverage(poly: &[DVec2], filter: Filter, center: DVec2) -> f64 {
@@ -416,7 +417,7 @@ mod tests {
             worst = worst.max((got - want).abs());
         }
         println!("gaussian edge term, {GAUSSIAN_POINTS}-point rule vs 24-point: {worst:.2e}");
-        assert!(worst < 1e-13, "{worst}");
+        assert!(worst < 1e-14, "{worst}");
     }
 
     #[test]

@@ -27,7 +27,7 @@
 //! `x − cx` or `y − cy` crosses a knot of `h`, as for `F` ([`exact`](super::exact)); on each
 //! piece the integrands are polynomials in the edge parameter of degree `2d + 2` for a kernel
 //! of degree `d`, so `d + 2`-point Gauss–Legendre is exact to rounding: 2 points for the box,
-//! 3 for the tents, 5 for Mitchell (the Gaussian: 13 points on the pieces `F` uses, converged
+//! 3 for the tents, 5 for Mitchell (the Gaussian: 14 points on the pieces `F` uses, converged
 //! to rounding, `gaussian_rule_is_converged`). Closed forms take the rest: an edge wholly
 //! right of the footprint has `S = 1`, `T = 0`, so it adds `ΔS_y` to `F`, nothing to `Mx` and
 //! `ΔT_y` to `My`; a vertical edge adds `S_x ΔS_y`, `T_x ΔS_y` and `S_x ΔT_y`.
