@@ -276,6 +276,13 @@ impl EndCache {
         (x == self.x && k < self.len).then(|| self.values[k])
     }
 
+    /// Starts holding the values for the point `x`.
+    #[inline]
+    fn hold(&mut self, x: f64) {
+        self.x = x;
+        self.len = 0;
+    }
+
     /// Holds `v` for pixel `i`, the next pixel after those held.
     #[inline]
     fn push(&mut self, i: i64, v: (f64, f64)) {
@@ -292,7 +299,8 @@ impl EndCache {
 /// Equation (5) for the visible segments of one sub-scanline at `y`, left to right: every
 /// pixel whose footprint a segment reaches gets `wy · (c(cx) ΔS + c₁ ΔM)` of colour and
 /// `wy · ΔS` of weight, for each of the rows `(offset, wy)` (`offset`: the row's first pixel
-/// in the band). `S` and `M` are taken once at each point where two segments meet.
+/// in the band). `S` and `M`, and the pixels whose footprint holds a point, are taken once at
+/// each point where two segments meet.
 fn splat_line(
     acc: &mut Accumulator,
     integrals: &LineIntegrals,
@@ -305,14 +313,23 @@ fn splat_line(
     let end = acc.width as i64;
     // The ends of the last segment and of this one, by turns.
     let mut caches = [EndCache::EMPTY; 2];
+    // The last segment's right end and its pixel bounds ([`footprint_bounds`]).
+    let mut last = (f64::NAN, (0, 0));
     for (n, seg) in segments.iter().enumerate() {
         // The pixels whose footprint meets the segment's inside, centres in (x0 − r, x1 + r);
         // of those, the ones it covers whole, centres in [x0 + r, x1 − r], form a run between
         // the partly covered ones at either end.
-        let i0 = (floor_i64(seg.x0 - r - 0.5) + 1).max(0);
-        let i1 = ceil_i64(seg.x1 + r - 0.5).min(end).max(i0);
-        let whole0 = ceil_i64(seg.x0 + r - 0.5).clamp(i0, i1);
-        let whole1 = (floor_i64(seg.x1 - r - 0.5) + 1).clamp(whole0, i1);
+        let (a0, b0) = if seg.x0 == last.0 {
+            last.1
+        } else {
+            footprint_bounds(seg.x0, r)
+        };
+        let (a1, b1) = footprint_bounds(seg.x1, r);
+        last = (seg.x1, (a1, b1));
+        let i0 = a0.max(0).min(end);
+        let i1 = b1.min(end).max(i0);
+        let whole0 = b0.max(i0).min(i1);
+        let whole1 = a1.max(whole0).min(i1);
         let c = &polys[seg.poly].color;
         let colour = Colour {
             planes: [c.r.along_row(y), c.g.along_row(y), c.b.along_row(y)],
@@ -320,11 +337,7 @@ fn splat_line(
         };
         let [a, b] = &mut caches;
         let (held, cache) = if n % 2 == 0 { (&*b, a) } else { (&*a, b) };
-        *cache = EndCache {
-            x: seg.x1,
-            len: 0,
-            ..*cache
-        };
+        cache.hold(seg.x1);
         for i in (i0..whole0).chain(whole1..i1) {
             let cx = i as f64 + 0.5;
             let (t0, t1) = (seg.x0 - cx, seg.x1 - cx);
@@ -342,13 +355,42 @@ fn splat_line(
             };
             let (ws, wm) = (s1 - s0, m1 - m0);
             if ws != 0.0 || wm != 0.0 {
-                colour.add(acc, rows, i as usize, cx, ws, wm);
+                add_to_rows(acc, rows, i as usize, colour.weighted(cx, ws, wm));
             }
         }
         for i in whole0..whole1 {
-            colour.add(acc, rows, i as usize, i as f64 + 0.5, 1.0, 0.0);
+            add_to_rows(acc, rows, i as usize, colour.whole(i as f64 + 0.5));
         }
     }
+}
+
+/// Adds `wy · v` to pixel `i` of each of `rows` (one row for a box kernel, whose footprint
+/// ends on sub-scanline boundaries).
+#[inline]
+fn add_to_rows(acc: &mut Accumulator, rows: &[(usize, f64)], i: usize, v: [f64; 4]) {
+    if let [(offset, wy)] = rows {
+        add_weighted(&mut acc.sums[offset + i], *wy, v);
+    } else {
+        for &(offset, wy) in rows {
+            add_weighted(&mut acc.sums[offset + i], wy, v);
+        }
+    }
+}
+
+/// For a point `x` on a sub-scanline, the first pixel whose footprint (radius `r`) ends right
+/// of it and the first that lies wholly right of it: centres in `(x − r, …)` and `[x + r, …)`.
+#[inline]
+fn footprint_bounds(x: f64, r: f64) -> (i64, i64) {
+    (floor_i64(x - r - 0.5) + 1, ceil_i64(x + r - 0.5))
+}
+
+/// `sum += wy · v`, channel by channel.
+#[inline]
+fn add_weighted(sum: &mut [f64; 4], wy: f64, v: [f64; 4]) {
+    sum[0] += wy * v[0];
+    sum[1] += wy * v[1];
+    sum[2] += wy * v[2];
+    sum[3] += wy * v[3];
 }
 
 /// A segment's colour along its sub-scanline: `c(x) = planes(x)`, `∂c/∂x = slope`.
@@ -358,29 +400,27 @@ struct Colour {
 }
 
 impl Colour {
-    /// Adds `wy · (c(cx) ΔS + c₁ ΔM, ΔS)` to pixel `i` of each of `rows`.
+    /// `(c(cx) ΔS + c₁ ΔM, ΔS)` of a pixel centred at `cx` that the segment covers in part.
     #[inline]
-    fn add(
-        &self,
-        acc: &mut Accumulator,
-        rows: &[(usize, f64)],
-        i: usize,
-        cx: f64,
-        ws: f64,
-        wm: f64,
-    ) {
-        let contrib = [
+    fn weighted(&self, cx: f64, ws: f64, wm: f64) -> [f64; 4] {
+        [
             self.planes[0].at(cx) * ws + self.slope[0] * wm,
             self.planes[1].at(cx) * ws + self.slope[1] * wm,
             self.planes[2].at(cx) * ws + self.slope[2] * wm,
             ws,
-        ];
-        for &(offset, wy) in rows {
-            let sum = &mut acc.sums[offset + i];
-            for (a, c) in sum.iter_mut().zip(contrib) {
-                *a += wy * c;
-            }
-        }
+        ]
+    }
+
+    /// `(c(cx), 1)` of a pixel centred at `cx` that the segment covers whole (`ΔS = 1`,
+    /// `ΔM = 0`: the kernel is symmetric).
+    #[inline]
+    fn whole(&self, cx: f64) -> [f64; 4] {
+        [
+            self.planes[0].at(cx),
+            self.planes[1].at(cx),
+            self.planes[2].at(cx),
+            1.0,
+        ]
     }
 }
 
@@ -420,7 +460,7 @@ mod tests {
         let mut sorted = spans.to_vec();
         sorted.sort_by(|a, b| a.x0.total_cmp(&b.x0));
         let mut out = Vec::new();
-        sweep(sorted.into_iter(), polys, &mut Vec::new(), &mut out);
+        sweep(&sorted, polys, &mut Vec::new(), &mut out);
         out
     }
 

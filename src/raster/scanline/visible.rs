@@ -72,7 +72,7 @@ impl LineSpan {
     fn crossing(&self, front: &LineSpan, x: f64) -> Option<f64> {
         if self.dz < front.dz {
             let xc = (self.z0 - front.z0) / (front.dz - self.dz);
-            (xc > x && xc < self.x1.min(front.x1)).then_some(xc)
+            (xc > x && xc < self.x1 && xc < front.x1).then_some(xc)
         } else {
             None
         }
@@ -115,8 +115,18 @@ impl LineWindow {
     /// The span `[x0, x1]` as it counts on the line, or `None`.
     #[inline]
     pub fn clip(&self, x0: f64, x1: f64) -> Option<(f64, f64)> {
-        (x1 > x0 && x1 > self.reach_lo && x0 < self.reach_hi)
-            .then(|| (x0.max(self.clamp_lo), x1.min(self.clamp_hi)))
+        (x1 > x0 && x1 > self.reach_lo && x0 < self.reach_hi).then_some((
+            if x0 < self.clamp_lo {
+                self.clamp_lo
+            } else {
+                x0
+            },
+            if x1 > self.clamp_hi {
+                self.clamp_hi
+            } else {
+                x1
+            },
+        ))
     }
 }
 
@@ -207,6 +217,8 @@ struct Active {
 pub(super) struct ActiveList {
     /// Active polygons by the left ends of their spans.
     active: Vec<Active>,
+    /// The spans of the current sub-scanline, in the same order.
+    spans: Vec<LineSpan>,
     /// The open spans of the sweep.
     open: Vec<LineSpan>,
 }
@@ -236,7 +248,8 @@ impl Visibility for ActiveList {
         out: &mut Vec<Segment>,
     ) {
         self.advance(polys, y);
-        let spans = self.active.iter().filter_map(|a| {
+        self.spans.clear();
+        self.spans.extend(self.active.iter().filter_map(|a| {
             let (x0, x1) = window.clip(a.x0, a.x1)?;
             Some(LineSpan {
                 x0,
@@ -246,8 +259,8 @@ impl Visibility for ActiveList {
                 poly: a.poly,
                 tie: a.tie,
             })
-        });
-        sweep(spans, polys, &mut self.open, out);
+        }));
+        sweep(&self.spans, polys, &mut self.open, out);
     }
 }
 
@@ -292,13 +305,14 @@ impl ActiveList {
 /// the depth-ordered sweep of the module doc; `open` is the sweep's reused buffer, `polys`
 /// the scene's polygons, which the spans index.
 pub(super) fn sweep(
-    spans: impl Iterator<Item = LineSpan>,
+    spans: &[LineSpan],
     polys: &[ScreenPolygon],
     open: &mut Vec<LineSpan>,
     out: &mut Vec<Segment>,
 ) {
     open.clear();
-    let mut spans = spans.peekable();
+    // The next span to enter.
+    let mut next = 0;
     let mut front: Option<LineSpan> = None;
     // The next point where an open span overtakes the front, and that span.
     let mut ahead: Option<(f64, LineSpan)> = None;
@@ -306,8 +320,12 @@ pub(super) fn sweep(
     let mut leaving = f64::INFINITY;
     let mut x = f64::NEG_INFINITY;
     loop {
-        let entering = spans.peek().map_or(f64::INFINITY, |s| s.x0);
-        let e = entering.min(leaving);
+        let entering = spans.get(next).map_or(f64::INFINITY, |s| s.x0);
+        let e = if entering < leaving {
+            entering
+        } else {
+            leaving
+        };
         if e == f64::INFINITY {
             break;
         }
@@ -336,15 +354,16 @@ pub(super) fn sweep(
                 } else {
                     open[kept] = s;
                     kept += 1;
-                    leaving = leaving.min(s.x1);
+                    leaving = nearer_end(leaving, s.x1);
                 }
             }
             open.truncate(kept);
         }
         let mut changed = false;
-        while let Some(s) = spans.next_if(|s| s.x0 <= e) {
+        while let Some(&s) = spans.get(next).filter(|s| s.x0 <= e) {
+            next += 1;
             open.push(s);
-            leaving = leaving.min(s.x1);
+            leaving = nearer_end(leaving, s.x1);
             if let (false, Some(f)) = (choose, front) {
                 if s.nearer(&f, e, polys) {
                     front = Some(s);
@@ -364,6 +383,12 @@ pub(super) fn sweep(
             ahead = front.and_then(|f| overtaking(open, &f, e, polys));
         }
     }
+}
+
+/// The lesser of two span ends (which are never NaN).
+#[inline]
+fn nearer_end(a: f64, b: f64) -> f64 {
+    if b < a { b } else { a }
 }
 
 /// The open span in front at `x` (of identical ones, the first).
