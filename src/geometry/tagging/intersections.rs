@@ -75,8 +75,8 @@ fn unseparated_crossing(
 /// - Polygons spanning at most [`BIG_TILES`](super::shapes::BIG_TILES) tiles come binned by tile, each bin in the order
 ///   of the boxes' left sides ([`TileBins`]). Each tile, in parallel, sweeps its bin along `x`
 ///   or along depth, whichever axis has fewer overlapping pairs in it (counted first, by
-///   binary search in the sorted starts), so only pairs overlapping on that axis are looked
-///   at. A pair is taken in the tile holding the least corner of the two boxes' intersection
+///   binary search in the sorted starts; a bin of few pairs in `x`, as in a dense mesh, is
+///   swept along `x` unsorted), so only pairs overlapping on that axis are looked at. A pair is taken in the tile holding the least corner of the two boxes' intersection
 ///   only.
 /// - Bigger polygons are not copied into their tiles: sorted by nearest depth with every
 ///   polygon, each finds the polygons whose depth ranges meet its own by a sweep along
@@ -202,10 +202,14 @@ type Entry = ([f64; 6], u32, u8);
 
 /// Bins with fewer polygons than this are swept along `x` without counting.
 const AXIS_MIN: usize = 32;
+/// Bins whose sweep along `x` meets at most this many pairs per polygon are swept along `x`
+/// without sorting them by depth.
+const X_PAIRS_PER_ENTRY: usize = 8;
 
 /// Whether a tile's sweep goes along depth: `entries` (in the order of their left sides)
-/// have fewer pairs overlapping in depth than in `x`. Then `by_depth` holds them in the
-/// order of their nearest depths (ties by index).
+/// meet more than [`X_PAIRS_PER_ENTRY`] pairs per polygon in `x` and fewer pairs overlapping
+/// in depth than in `x`. Then `by_depth` holds them in the order of their nearest depths
+/// (ties by index).
 fn sweep_by_depth(entries: &[Entry], by_depth: &mut Vec<Entry>) -> bool {
     if entries.len() < AXIS_MIN {
         return false;
@@ -218,6 +222,10 @@ fn sweep_by_depth(entries: &[Entry], by_depth: &mut Vec<Entry>) -> bool {
         .enumerate()
         .map(|(n, e)| entries[n + 1..].partition_point(|f| f.0[0] < e.0[2]))
         .sum();
+    // A sweep along `x` of few pairs per polygon (a dense mesh) is not worth sorting for.
+    if x_pairs <= X_PAIRS_PER_ENTRY * entries.len() {
+        return false;
+    }
     by_depth.clear();
     by_depth.extend_from_slice(entries);
     by_depth.sort_unstable_by(|a, b| a.0[4].total_cmp(&b.0[4]).then(a.1.cmp(&b.1)));
