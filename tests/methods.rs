@@ -325,3 +325,91 @@ fn scanline_integrates_colour_exactly_along_its_sub_scanlines() {
         }
     }
 }
+
+/// One polygon with an affine colour over the background: its pixel values are
+/// `bg·(1 − F) + c(c)·F + ∇c·M` with `F` and `M` known in closed form, and `exact(i, j)` gives
+/// `(F, M)` at each pixel. Returns the largest difference of priority from that, and of the
+/// centre-colour composite `bg·(1 − F) + c(c)·F` from it (what exact shading corrects).
+fn priority_against_closed_form(
+    points: &[glam::DVec2],
+    f: Filter,
+    exact: impl Fn(glam::DVec2) -> (f64, glam::DVec2),
+) -> (f64, f64) {
+    use prefilter::geometry::{ColorPlane, Plane, ScreenScene};
+    let mut s = ScreenScene::new(12, 10, Vec3::new(0.8, 0.75, 0.7));
+    s.push_flat(points, 0.5, Vec3::ZERO).unwrap();
+    let plane = |a: f64, b: f64, c: f64| Plane { a, b, c };
+    let p = &mut s.polygons[0];
+    p.color = ColorPlane {
+        r: plane(0.06, -0.03, 0.2),
+        g: plane(-0.05, 0.07, 0.5),
+        b: plane(0.02, 0.04, 0.1),
+    };
+    for v in &mut p.vertices {
+        v.color = p.color.at(v.pos.x, v.pos.y);
+    }
+    let color = s.polygons[0].color;
+    let bg = s.background.as_dvec3();
+    let image = render("priority", &s, f);
+    let (mut err, mut centre_err) = (0.0f64, 0.0f64);
+    for j in 0..s.height {
+        for i in 0..s.width {
+            let c = glam::DVec2::new(i as f64 + 0.5, j as f64 + 0.5);
+            let (cov, m) = exact(c);
+            let ch = |p: &Plane| p.at(c.x, c.y);
+            let at_c = glam::DVec3::new(ch(&color.r), ch(&color.g), ch(&color.b));
+            let slope = |p: &Plane| p.a * m.x + p.b * m.y;
+            let grad = glam::DVec3::new(slope(&color.r), slope(&color.g), slope(&color.b));
+            let want = bg * (1.0 - cov) + at_c * cov + grad;
+            let got = image.get(i, j).as_dvec3();
+            err = err.max((got - want).abs().max_element());
+            centre_err = centre_err.max(grad.abs().max_element());
+        }
+    }
+    (err, centre_err)
+}
+
+#[test]
+fn priority_integrates_an_affine_colour_over_its_coverage_exactly() {
+    use glam::DVec2;
+    use prefilter::geometry::clip;
+    // The box over a slanted triangle: `F` and `M` of the triangle's part of the pixel square,
+    // its area and first moment by the shoelace sums.
+    let tri = [
+        DVec2::new(1.3, 1.7),
+        DVec2::new(10.6, 2.9),
+        DVec2::new(4.2, 8.8),
+    ];
+    let (err, centre) = priority_against_closed_form(&tri, Filter::Box, |c| {
+        let q = clip::intersect(
+            &clip::rect(c.x - 0.5, c.y - 0.5, c.x + 0.5, c.y + 0.5),
+            &tri,
+        );
+        let (mut area, mut moment) = (0.0, DVec2::ZERO);
+        for k in 0..q.len() {
+            let (a, b) = (q[k] - c, q[(k + 1) % q.len()] - c);
+            let cross = a.perp_dot(b);
+            area += cross / 2.0;
+            moment += (a + b) * cross / 6.0;
+        }
+        (area, moment)
+    });
+    // To the f32 rounding of the image: half an ulp below 1 is 3e-8.
+    println!("box, slanted triangle: max {err:.2e} (centre colour {centre:.2e})");
+    assert!(err < 6e-8, "box: {err}");
+    assert!(centre > 1e-3, "box: centre colour off by only {centre}");
+    // Every filter over an axis-aligned rectangle: the integrals are separable, products of
+    // the kernel's 1-D partial sums `S` and first moments `T`.
+    let (x0, y0, x1, y1) = (2.3, 1.6, 9.45, 7.2);
+    for f in Filter::ALL {
+        let (s, t) = (|v: f64| f.partial_sum(v), |v: f64| f.first_moment(v));
+        let (err, centre) = priority_against_closed_form(&clip::rect(x0, y0, x1, y1), f, |c| {
+            let (sx, sy) = (s(x1 - c.x) - s(x0 - c.x), s(y1 - c.y) - s(y0 - c.y));
+            let (tx, ty) = (t(x1 - c.x) - t(x0 - c.x), t(y1 - c.y) - t(y0 - c.y));
+            (sx * sy, DVec2::new(tx * sy, sx * ty))
+        });
+        println!("{f}, rectangle: max {err:.2e} (centre colour {centre:.2e})");
+        assert!(err < 6e-8, "{f}: {err}");
+        assert!(centre > 1e-3, "{f}: centre colour off by only {centre}");
+    }
+}

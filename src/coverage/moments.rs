@@ -40,12 +40,12 @@ use std::borrow::Borrow;
 use std::ops::{Add, AddAssign, Mul};
 use std::sync::LazyLock;
 
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 
 use super::EdgeBlock;
 use super::exact::{MAX_CUTS, MAX_KNOTS, Plan, Rule, ascending_cuts, cut_knots};
 use crate::filter::Filter;
-use crate::geometry::Plane;
+use crate::geometry::{ColorPlane, Plane};
 
 /// Gauss–Legendre points per Gaussian piece (one more than `F`'s
 /// [`GAUSSIAN_POINTS`](super::exact::GAUSSIAN_POINTS)).
@@ -68,6 +68,17 @@ impl Moments {
     #[inline]
     pub fn integrate(&self, plane: &Plane, c: DVec2) -> f64 {
         plane.at(c.x, c.y) * self.coverage + plane.a * self.moment.x + plane.b * self.moment.y
+    }
+
+    /// [`Self::integrate`] for each channel of an affine colour: the region's filtered
+    /// colour `col(c)·F + ∇col·M`.
+    #[inline]
+    pub fn integrate_color(&self, color: &ColorPlane, c: DVec2) -> DVec3 {
+        DVec3::new(
+            self.integrate(&color.r, c),
+            self.integrate(&color.g, c),
+            self.integrate(&color.b, c),
+        )
     }
 }
 

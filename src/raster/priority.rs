@@ -3,6 +3,11 @@
 //! — the depth-priority class of hidden-surface algorithms the paper discusses, with Crow's
 //! filtering tiler (Fig. 12) giving `F`.
 //!
+//! Shading: with exact coverage the term `F·c_p` is the polygon's colour integrated over its
+//! coverage, `c_p(c)·F + ∇c_p·M` with the filtered first moments `M`
+//! ([`moments`](crate::coverage::moments)), exact for the affine colour planes; pixels whose
+//! footprint lies inside the polygon (`F = 1`, `M = 0`) and the other coverage modes take the
+//! colour at the pixel centre.
 //! Sort key: the polygon's farthest vertex depth, farthest first (Newell–Newell–Sancha's
 //! initial order, without their overlap tests); equal depths in the tie order
 //! ([`super::ties`]) reversed, so that the polygon in front at a tie is composited last.
@@ -19,7 +24,7 @@
 //! edges.
 
 use bitvec::vec::BitVec;
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 
 use rayon::prelude::*;
 
@@ -27,12 +32,13 @@ use super::bands::{BAND_ROWS, band_range, bin_by_band_in};
 use super::edges::{SampleLattice, walk};
 use super::ties::{tie_key, tie_order_keyed};
 use super::{RenderStats, Rendered, Renderer};
+use crate::coverage::moments::moments_of_edges;
 use crate::coverage::tiler::FilterTiler;
 use crate::coverage::{Coverage, CoverageMode};
 use crate::filter::Filter;
-use crate::geometry::ScreenScene;
 use crate::geometry::adjacency::Adjacency;
 use crate::geometry::tagging::{TagOptions, Tags, segment_footprint_pixels};
+use crate::geometry::{ColorPlane, ScreenScene};
 use crate::imaging::LinearImage;
 
 /// Options of the depth-priority method.
@@ -140,12 +146,20 @@ impl PriorityOptions {
                         let poly = &scene.polygons[k as usize];
                         let points = poly.point_vec();
                         let Some(tags) = &tags else {
-                            tiler.tile_within(&coverage, &points, w, rows.clone(), |i, j, f| {
-                                let c = DVec2::new(i as f64 + 0.5, j as f64 + 0.5);
-                                let px = &mut pixels[j as usize * w as usize + i as usize - first];
-                                *px = poly.color.at(c.x, c.y) * f as f32 + *px * (1.0 - f as f32);
-                                fragments += 1;
-                            });
+                            let all = |_| true;
+                            tile_shaded(
+                                &mut tiler,
+                                &coverage,
+                                &poly.color,
+                                &points,
+                                w,
+                                rows.clone(),
+                                all,
+                                |k, f, col| {
+                                    composite(&mut pixels[k - first], f, col);
+                                    fragments += 1;
+                                },
+                            );
                             continue;
                         };
                         // Pixels whose footprint this polygon's own tagged edges enter are
@@ -179,16 +193,20 @@ impl PriorityOptions {
                             }
                         });
                         if !marked.is_empty() {
-                            tiler.tile_within(&coverage, &points, w, rows.clone(), |i, j, f| {
-                                let k = j as usize * w as usize + i as usize - first;
-                                if own[k] {
-                                    let c = DVec2::new(i as f64 + 0.5, j as f64 + 0.5);
-                                    let px = &mut pixels[k];
-                                    *px =
-                                        poly.color.at(c.x, c.y) * f as f32 + *px * (1.0 - f as f32);
+                            let owned = |k: usize| own[k - first];
+                            tile_shaded(
+                                &mut tiler,
+                                &coverage,
+                                &poly.color,
+                                &points,
+                                w,
+                                rows.clone(),
+                                owned,
+                                |k, f, col| {
+                                    composite(&mut pixels[k - first], f, col);
                                     fragments += 1;
-                                }
-                            });
+                                },
+                            );
                             // Clear this polygon's marks for the next one, in time proportional
                             // to its edges rather than the band.
                             for &(a, b) in &marked {
@@ -211,4 +229,54 @@ impl PriorityOptions {
         );
         Rendered { image, stats }
     }
+}
+
+/// `c ← F·c_p + (1 − F)·c` for the polygon's filtered colour `F·c_p` (`col`) and coverage `f`.
+#[inline]
+fn composite(px: &mut crate::scene::Rgb, f: f64, col: DVec3) {
+    *px = (col + px.as_dvec3() * (1.0 - f)).as_vec3();
+}
+
+/// Calls `emit(k, F, F·c_p)` for each pixel `k` (row-major index) of the image rows `rows`
+/// for which `keep(k)` holds and the polygon `points` with colour `color` has nonzero `F`,
+/// in scan order (Crow's tiler, Fig. 12). `F·c_p` is the colour integrated over the
+/// coverage, `c_p(c)·F + ∇c_p·M`, when `coverage` is exact; else the centre colour times `F`.
+#[allow(clippy::too_many_arguments)]
+fn tile_shaded(
+    tiler: &mut FilterTiler,
+    coverage: &Coverage,
+    color: &ColorPlane,
+    points: &[DVec2],
+    width: u32,
+    rows: std::ops::Range<u32>,
+    keep: impl Fn(usize) -> bool,
+    mut emit: impl FnMut(usize, f64, DVec3),
+) {
+    let filter = coverage.filter();
+    let exact = coverage.mode() == CoverageMode::Exact;
+    tiler.rows_within(filter.radius(), points, width, rows, |row| {
+        let cy = row.y as f64 + 0.5;
+        let base = row.y as usize * width as usize;
+        for i in row.span.clone() {
+            let k = base + i as usize;
+            if !keep(k) {
+                continue;
+            }
+            let c = DVec2::new(i as f64 + 0.5, cy);
+            let centre = || color.at(c.x, c.y).as_dvec3();
+            if row.interior.contains(&i) {
+                emit(k, 1.0, centre());
+            } else if exact {
+                let m = moments_of_edges(filter, row.edge_blocks(), c);
+                if m.coverage != 0.0 {
+                    emit(k, m.coverage, m.integrate_color(color, c));
+                }
+            } else {
+                let f = coverage.eval_edges(row.edge_blocks(), c);
+                if f != 0.0 {
+                    emit(k, f, centre() * f);
+                }
+            }
+        }
+    });
 }
