@@ -86,6 +86,21 @@ fn renders_over_the_limit_are_refused_naming_the_figure() {
         matches!(err, RenderError::Memory(ref e) if e.limit == limit),
         "{err:?}"
     );
+    // grid:64 at 1024² (4096 sub-samples a pixel, 86 GB) aborted the process on a 24 GiB
+    // machine.
+    set_memory_limit(Some(24 << 30));
+    let megapixel = ScreenScene::new(1024, 1024, glam::Vec3::ZERO);
+    let err = grid64.render(&megapixel, Filter::Box).unwrap_err();
+    let RenderError::Memory(e) = &err else {
+        panic!("{err:?}")
+    };
+    assert_eq!(e.needed, 1024 * 1024 * (4096 * 20 + 12));
+    set_memory_limit(None);
+    assert!(
+        err.to_string()
+            .contains("supersample grid:64 kernel at 1024x1024 needs about 85911928832 bytes"),
+        "{err}"
+    );
 }
 
 fn cli_obeys_the_memory_limit_and_the_process_limits() {
