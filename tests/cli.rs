@@ -541,6 +541,67 @@ fn a_process_killed_while_writing_leaves_the_earlier_image() {
     );
 }
 
+/// Whether `path` holds a whole file of its kind: a PNG that decodes, JSON that parses, or
+/// CSV whose last line ends.
+fn complete(path: &Path) -> bool {
+    let bytes = std::fs::read(path).unwrap();
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("png") => image::load_from_memory(&bytes).is_ok(),
+        Some("json") => serde_json::from_slice::<Value>(&bytes).is_ok(),
+        _ => bytes.ends_with(b"\n"),
+    }
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_lab_command_killed_while_writing_leaves_whole_files() {
+    // compare writes a CSV, JSON, one PNG per method and a contact sheet (about 35 KB at
+    // 128²). Killed by a file-size limit of 32 blocks in the middle of the sheet, every file
+    // in the folder is still whole: the new one or the earlier one, never a stub.
+    let dir = TempDir::new("cli", "killed-lab");
+    let out = dir.join("cmp");
+    let args = [
+        "compare",
+        "behind-edge",
+        "--size",
+        "128x128",
+        "--reference-samples",
+        "64",
+        "-o",
+        path_str(&out),
+    ];
+    let first = prefilter(&args);
+    assert!(first.status.success(), "{}", stderr(&first));
+    let files = |only_whole: bool| -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| !only_whole || complete(p))
+            .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+            .filter(|n| !n.ends_with(".tmp"))
+            .collect();
+        names.sort();
+        names
+    };
+    let before = files(true);
+    assert!(before.iter().any(|n| n == "sheet.png"), "{before:?}");
+    let sheet = std::fs::metadata(out.join("sheet.png")).unwrap().len();
+    assert!(
+        sheet > 32 * 1024,
+        "the sheet ({sheet} bytes) fits under the limit"
+    );
+    let killed = Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -f 32 && exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_prefilter"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(!killed.status.success(), "the write was not cut off");
+    assert_eq!(files(false), before, "a file went missing or was cut");
+    assert_eq!(files(true), before, "a file was left cut off");
+}
+
 #[test]
 fn nonsense_times_threads_and_knobs_are_refused() {
     for t in ["nan", "inf", "-inf", "1e300", "1e30"] {
