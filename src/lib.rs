@@ -51,6 +51,7 @@ pub mod output;
 pub mod raster;
 pub mod rng;
 pub mod scene;
+pub mod texture;
 
 /// Renders `scene` at its own size (`scene.width × scene.height`) with `method` and `filter`:
 /// the size is checked, the scene projected ([`geometry::project_prepared`], with the

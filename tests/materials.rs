@@ -5,14 +5,20 @@
 //! - Emissive: `emissiveFactor` times `KHR_materials_emissive_strength`, added to the lit or
 //!   unlit colour — the stylised-car case of an unlit material with a black
 //!   `baseColorFactor` and its colour in `emissiveFactor`.
+//! - Textures: base-colour and emissive PNG/JPEG images in a buffer view, a data URI or a
+//!   file, decoded from sRGB; sampler wrap modes; `TEXCOORD_n` and `KHR_texture_transform`;
+//!   broken fields refused by name; KTX2 a counted fallback unless required.
 
 use glam::Vec3;
 use prefilter::filter::Filter;
 use prefilter::geometry::project;
+use prefilter::metrics::errors;
 use prefilter::raster::Method;
 use prefilter::raster::records::RecordsOptions;
 use prefilter::raster::reference::ReferenceOptions;
 use prefilter::scene::gltf::{self, LoadOptions, Loaded};
+use prefilter::scene::patterns;
+use prefilter::texture::TextureFilter;
 use serde_json::{Value, json};
 
 mod common;
@@ -136,5 +142,403 @@ fn emissive_strength_may_be_required_and_is_checked() {
             .unwrap_err()
             .to_string();
         assert!(err.contains("bad.glb") && err.contains(says), "{err}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Base-colour and emissive textures.
+// ---------------------------------------------------------------------------------------
+
+/// The sRGB decoding of an 8-bit value (IEC 61966-2-1), written out independently of the
+/// library's transfer curve.
+fn srgb_to_linear(c: u8) -> f32 {
+    let c = f32::from(c) / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// The logical texels of the test texture: 4 × 2 sRGB colours.
+const TEXELS: [[u8; 3]; 8] = [
+    [255, 0, 0],
+    [0, 255, 0],
+    [0, 0, 255],
+    [255, 255, 0],
+    [40, 90, 200],
+    [128, 128, 128],
+    [250, 120, 10],
+    [10, 10, 10],
+];
+
+/// The test texture as an image: every logical texel a `block × block` square, so that the
+/// bilinear reconstruction is flat around each square's centre.
+fn texture_image(block: u32) -> image::RgbImage {
+    image::RgbImage::from_fn(4 * block, 2 * block, |x, y| {
+        image::Rgb(TEXELS[(y / block * 4 + x / block) as usize])
+    })
+}
+
+fn encode(img: &image::RgbImage, format: image::ImageFormat) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut bytes), format)
+        .unwrap();
+    bytes
+}
+
+/// A `VEC2` float accessor.
+fn vec2(d: &mut Doc, data: &[[f32; 2]]) -> usize {
+    let bytes: Vec<u8> = data
+        .iter()
+        .flatten()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    let view = d.view(&bytes, None);
+    d.accessor(Some(view), common::FLOAT, "VEC2", data.len())
+}
+
+/// A quad over the whole image with `TEXCOORD_0 = uv` at its corners (top-left, top-right,
+/// bottom-right, bottom-left on the screen) and `extra` attributes.
+fn textured_quad(d: &mut Doc, material: usize, uv: [[f32; 2]; 4], extra: Value) {
+    let (x, y) = (W as f32 / 2.0, H as f32 / 2.0);
+    let p = d.vec3(&[[-x, y, 0.0], [x, y, 0.0], [x, -y, 0.0], [-x, -y, 0.0]]);
+    let t = vec2(d, &uv);
+    let i = d.indices(&[0, 3, 2, 0, 2, 1], common::UNSIGNED_SHORT);
+    let mut attributes = json!({"POSITION": p, "TEXCOORD_0": t});
+    for (k, v) in extra.as_object().into_iter().flatten() {
+        attributes[k] = v.clone();
+    }
+    d.mesh_node(
+        json!([{"attributes": attributes, "indices": i, "material": material}]),
+        json!({}),
+    );
+}
+
+/// The full uv square, glTF's orientation: `(0, 0)` at the image's top-left.
+const FULL: [[f32; 2]; 4] = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+
+/// Where the image lives in a test file.
+enum Source {
+    BufferView,
+    DataUri,
+    File,
+}
+
+/// A document with an unlit material whose base colour is `factor` times texture 0 of
+/// `image_bytes`, stored as `source` (the file is written into `dir`).
+fn textured_doc(dir: &TempDir, image_bytes: &[u8], mime: &str, source: Source) -> Doc {
+    let mut d = pixel_doc();
+    let image = match source {
+        Source::BufferView => {
+            let v = d.view(image_bytes, None);
+            json!({"bufferView": v, "mimeType": mime})
+        }
+        Source::DataUri => {
+            use base64::Engine;
+            let b64 = base64::engine::general_purpose::STANDARD.encode(image_bytes);
+            json!({"uri": format!("data:{mime};base64,{b64}")})
+        }
+        Source::File => {
+            std::fs::write(dir.join("texels.img"), image_bytes).unwrap();
+            json!({"uri": "texels.img"})
+        }
+    };
+    d.json["images"] = json!([image]);
+    d.json["samplers"] = json!([{"wrapS": 33071, "wrapT": 33071}]);
+    d.json["textures"] = json!([{"source": 0, "sampler": 0}]);
+    d.json["materials"] = json!([{
+        "pbrMetallicRoughness": {"baseColorFactor": [1.0, 0.5, 1.0, 1.0],
+                                 "baseColorTexture": {"index": 0}},
+        "extensions": {"KHR_materials_unlit": {}}}]);
+    d.json["extensionsUsed"] = json!(["KHR_materials_unlit"]);
+    textured_quad(&mut d, 0, FULL, json!({}));
+    d
+}
+
+/// Renders `scene` with `method` and `texture`.
+fn render_with(
+    loaded: &Loaded,
+    method: &Method,
+    texture: TextureFilter,
+) -> prefilter::imaging::LinearImage {
+    let mut screen = project(&loaded.scene, W, H);
+    screen.set_texture_filter(texture);
+    method.render(&screen, Filter::Box).unwrap().image
+}
+
+/// The centre pixel of logical texel `(i, j)` (each is 8 × 8 pixels).
+fn texel_pixel(i: u32, j: u32) -> (u32, u32) {
+    (8 * i + 4, 8 * j + 4)
+}
+
+/// Checks that each logical texel's centre pixel shows `factor · decode(texel)` within `tol`.
+fn assert_shows_texels(
+    image: &prefilter::imaging::LinearImage,
+    factor: Vec3,
+    tol: f32,
+    what: &str,
+) {
+    for (k, t) in TEXELS.iter().enumerate() {
+        let (x, y) = texel_pixel(k as u32 % 4, k as u32 / 4);
+        let want = factor * Vec3::from(t.map(srgb_to_linear));
+        let got = image.get(x, y);
+        assert!(
+            (got - want).abs().max_element() < tol,
+            "{what}: pixel ({x}, {y}) is {got}, not {want}"
+        );
+    }
+}
+
+#[test]
+fn a_base_colour_texture_shows_its_srgb_decoded_texels_wherever_the_image_is_stored() {
+    let dir = TempDir::new("materials", "texels");
+    let png = encode(&texture_image(4), image::ImageFormat::Png);
+    let factor = Vec3::new(1.0, 0.5, 1.0);
+    for (name, source) in [
+        ("view.glb", Source::BufferView),
+        ("data.glb", Source::DataUri),
+        ("file.glb", Source::File),
+    ] {
+        let doc = textured_doc(&dir, &png, "image/png", source);
+        let loaded = write_and_load(&dir, name, &doc).unwrap();
+        assert_eq!(loaded.stats.textures, 1);
+        let records = Method::Records(RecordsOptions::default());
+        for method in [Method::Point, records] {
+            for texture in TextureFilter::ALL {
+                let image = render_with(&loaded, &method, texture);
+                let what = format!("{name} {} texture={texture}", method.label());
+                assert_shows_texels(&image, factor, 1e-5, &what);
+            }
+        }
+    }
+}
+
+#[test]
+fn a_jpeg_texture_is_decoded_too() {
+    let dir = TempDir::new("materials", "jpeg");
+    // Flat squares of 8 × 8 texels, JPEG's own blocks, so its loss stays small.
+    let jpeg = encode(&texture_image(8), image::ImageFormat::Jpeg);
+    let doc = textured_doc(&dir, &jpeg, "image/jpeg", Source::BufferView);
+    let loaded = write_and_load(&dir, "jpeg.glb", &doc).unwrap();
+    let image = render_with(&loaded, &Method::Point, TextureFilter::Nearest);
+    // JPEG's chroma subsampling and quantisation move a flat block's colour by a few levels.
+    assert_shows_texels(&image, Vec3::new(1.0, 0.5, 1.0), 0.05, "jpeg");
+}
+
+#[test]
+fn sampler_wrap_modes_extend_the_image_as_gltf_says() {
+    let dir = TempDir::new("materials", "wrap");
+    let png = encode(&texture_image(4), image::ImageFormat::Png);
+    // u runs over [0, 2] across the quad: the right half shows what lies beyond the image.
+    let uv = [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [0.0, 1.0]];
+    // Each logical texel is 4 pixels wide now; pixel x = 16 + 4i + 2 lies in texel i of the
+    // copy right of the image, which REPEAT shows as texel i, MIRRORED_REPEAT as 3 − i and
+    // CLAMP_TO_EDGE as the border texel 3.
+    for (mode, shown) in [
+        (10497, [0, 1, 2, 3]),
+        (33648, [3, 2, 1, 0]),
+        (33071, [3, 3, 3, 3]),
+    ] {
+        let mut d = textured_doc(&dir, &png, "image/png", Source::BufferView);
+        d.json["samplers"] = json!([{"wrapS": mode}]);
+        d.json["meshes"] = json!([]);
+        d.json["scenes"][0]["nodes"] = json!([0]);
+        d.json["nodes"] = json!([d.json["nodes"][0].clone()]);
+        textured_quad(&mut d, 0, uv, json!({}));
+        let loaded = write_and_load(&dir, "wrap.glb", &d).unwrap();
+        let image = render_with(&loaded, &Method::Point, TextureFilter::Nearest);
+        for (i, &t) in shown.iter().enumerate() {
+            let x = 16 + 4 * i as u32 + 2;
+            let want = Vec3::new(1.0, 0.5, 1.0) * Vec3::from(TEXELS[t].map(srgb_to_linear));
+            let got = image.get(x, 4);
+            assert!(
+                (got - want).abs().max_element() < 1e-5,
+                "wrap {mode}: pixel ({x}, 4) is {got}, not texel {t} ({want})"
+            );
+        }
+    }
+}
+
+#[test]
+fn texture_transform_and_texcoord_sets_choose_the_coordinates() {
+    let dir = TempDir::new("materials", "transform");
+    let png = encode(&texture_image(4), image::ImageFormat::Png);
+    // TEXCOORD_0 is nonsense (all zero); TEXCOORD_1 is the full square, and the transform
+    // shifts it by half the image along u and picks set 1.
+    let mut d = textured_doc(&dir, &png, "image/png", Source::BufferView);
+    d.json["meshes"] = json!([]);
+    d.json["scenes"][0]["nodes"] = json!([0]);
+    d.json["nodes"] = json!([d.json["nodes"][0].clone()]);
+    let set1 = vec2(&mut d, &FULL);
+    textured_quad(&mut d, 0, [[0.0; 2]; 4], json!({"TEXCOORD_1": set1}));
+    d.set(
+        "/materials/0/pbrMetallicRoughness/baseColorTexture",
+        json!({"index": 0, "extensions": {"KHR_texture_transform": {
+            "offset": [0.5, 0.0], "texCoord": 1}}}),
+    );
+    d.json["extensionsUsed"] = json!(["KHR_materials_unlit", "KHR_texture_transform"]);
+    d.json["samplers"] = json!([{}]);
+    let loaded = write_and_load(&dir, "transform.glb", &d).unwrap();
+    let image = render_with(&loaded, &Method::Point, TextureFilter::Nearest);
+    for i in 0..4 {
+        let (x, y) = texel_pixel(i, 1);
+        let t = 4 + (i as usize + 2) % 4;
+        let want = Vec3::new(1.0, 0.5, 1.0) * Vec3::from(TEXELS[t].map(srgb_to_linear));
+        let got = image.get(x, y);
+        assert!(
+            (got - want).abs().max_element() < 1e-5,
+            "({x}, {y}): {got} vs texel {t}"
+        );
+    }
+}
+
+#[test]
+fn an_emissive_texture_multiplies_the_emissive_factor() {
+    let dir = TempDir::new("materials", "emissive-texture");
+    let png = encode(&texture_image(4), image::ImageFormat::Png);
+    let mut d = textured_doc(&dir, &png, "image/png", Source::BufferView);
+    d.json["materials"] = json!([{
+        "pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 0.0, 1.0]},
+        "emissiveFactor": [0.5, 1.0, 1.0],
+        "emissiveTexture": {"index": 0},
+        "extensions": {"KHR_materials_unlit": {},
+                       "KHR_materials_emissive_strength": {"emissiveStrength": 2.0}}}]);
+    let loaded = write_and_load(&dir, "glow.glb", &d).unwrap();
+    for texture in TextureFilter::ALL {
+        let image = render_with(
+            &loaded,
+            &Method::Records(RecordsOptions::default()),
+            texture,
+        );
+        assert_shows_texels(&image, Vec3::new(1.0, 2.0, 2.0), 1e-5, "emissive texture");
+    }
+}
+
+/// Loads `doc` and returns the error's text, which must name the file.
+fn load_error(dir: &TempDir, doc: &Doc) -> String {
+    let err = write_and_load(dir, "broken.glb", doc)
+        .expect_err("the broken file must be refused")
+        .to_string();
+    assert!(err.contains("broken.glb"), "{err}");
+    err
+}
+
+#[test]
+fn broken_texture_fields_are_refused_by_name() {
+    let dir = TempDir::new("materials", "broken");
+    let png = encode(&texture_image(1), image::ImageFormat::Png);
+    let base = || textured_doc(&dir, &png, "image/png", Source::BufferView);
+
+    // A missing external image.
+    let mut d = base();
+    d.json["images"] = json!([{"uri": "nowhere.png"}]);
+    let err = load_error(&dir, &d);
+    assert!(
+        err.contains("image 0") && err.contains("nowhere.png"),
+        "{err}"
+    );
+
+    // A PNG that does not decode.
+    let mut d = base();
+    let v = d.view(b"\x89PNG\r\n\x1a\n but not really", None);
+    d.json["images"] = json!([{"bufferView": v, "mimeType": "image/png"}]);
+    let err = load_error(&dir, &d);
+    assert!(err.contains("image 0"), "{err}");
+
+    // A texture index out of range.
+    let mut d = base();
+    d.set(
+        "/materials/0/pbrMetallicRoughness/baseColorTexture/index",
+        json!(5),
+    );
+    let err = load_error(&dir, &d);
+    assert!(err.contains("baseColorTexture"), "{err}");
+
+    // A texture coordinate set the primitive lacks.
+    let mut d = base();
+    d.json["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["texCoord"] = json!(1);
+    let err = load_error(&dir, &d);
+    assert!(err.contains("TEXCOORD_1"), "{err}");
+
+    // A texture coordinate accessor of the wrong type (VEC3).
+    let mut d = base();
+    let bad = d.vec3(&[[0.0; 3]; 4]);
+    d.set("/meshes/0/primitives/0/attributes/TEXCOORD_0", json!(bad));
+    let err = load_error(&dir, &d);
+    assert!(err.contains("TEXCOORD"), "{err}");
+
+    // Non-finite texture coordinates.
+    let mut d = base();
+    let nan = vec2(&mut d, &[[f32::NAN, 0.0], [0.0; 2], [0.0; 2], [0.0; 2]]);
+    d.set("/meshes/0/primitives/0/attributes/TEXCOORD_0", json!(nan));
+    let err = load_error(&dir, &d);
+    assert!(err.contains("TEXCOORD"), "{err}");
+}
+
+/// The first bytes of a KTX2 file.
+const KTX2: &[u8] = b"\xabKTX 20\xbb\r\n\x1a\n and then the rest of a KTX2 file";
+
+#[test]
+fn an_unsupported_image_format_is_a_counted_fallback_when_optional_and_an_error_when_required() {
+    let dir = TempDir::new("materials", "ktx2");
+    let mut d = textured_doc(&dir, KTX2, "image/ktx2", Source::BufferView);
+    d.json["extensionsUsed"] = json!(["KHR_materials_unlit", "KHR_texture_basisu"]);
+    let loaded = write_and_load(&dir, "optional.glb", &d).unwrap();
+    assert_eq!(loaded.stats.textures, 0);
+    assert_eq!(loaded.stats.textures_unsupported, 1);
+    // The material shows its factor alone.
+    let image = render_with(&loaded, &Method::Point, TextureFilter::Sat);
+    assert!(
+        (image.get(5, 5) - Vec3::new(1.0, 0.5, 1.0))
+            .abs()
+            .max_element()
+            < 1e-6
+    );
+
+    d.json["extensionsRequired"] = json!(["KHR_texture_basisu"]);
+    let err = load_error(&dir, &d);
+    assert!(err.contains("KHR_texture_basisu"), "{err}");
+}
+
+// ---------------------------------------------------------------------------------------
+// Texture minification: the checkerboard receding to the horizon.
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn summed_area_tables_keep_a_receding_checkerboard_five_times_nearer_the_reference_than_bilinear() {
+    let pattern = patterns::find("checker-horizon").unwrap();
+    let (w, h) = (128, 64);
+    let screen = project(&(pattern.build)(w, h, 0.0), w, h);
+    assert!(screen.is_textured());
+    let reference = Method::Reference(ReferenceOptions::DEFAULT.with_samples_per_pixel(4096))
+        .render(&screen, Filter::Box)
+        .unwrap();
+    let se = reference.stats.standard_error.unwrap();
+    let rmse = |method: &Method, texture| {
+        let mut s = screen.clone();
+        s.set_texture_filter(texture);
+        let image = method.render(&s, Filter::Box).unwrap().image;
+        errors(&image, &reference.image).unwrap().rmse
+    };
+    // Records filters the horizon edge too, so what is left is the texture's error; point
+    // sampling adds its jagged horizon to every lookup.
+    for method in [Method::Records(RecordsOptions::default()), Method::Point] {
+        let [sat, mip, bilinear, nearest] = TextureFilter::ALL.map(|t| rmse(&method, t));
+        println!(
+            "{}: RMSE sat {sat:.3e}, mip {mip:.3e}, bilinear {bilinear:.3e}, nearest \
+             {nearest:.3e} (reference standard error {se:.1e})",
+            method.label()
+        );
+        assert!(
+            sat < mip && mip < bilinear,
+            "{}: sat {sat} mip {mip} bilinear {bilinear}",
+            method.label()
+        );
+        if matches!(method, Method::Records(_)) {
+            assert!(5.0 * sat <= bilinear, "sat {sat} vs bilinear {bilinear}");
+            // The reference is precise enough to tell them apart.
+            assert!(se < 0.2 * sat, "standard error {se} vs sat {sat}");
+        }
     }
 }

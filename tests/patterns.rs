@@ -9,7 +9,7 @@ use prefilter::geometry::clip::{intersect, is_convex, rect, signed_area, subtrac
 use prefilter::scene::patterns::{self, CHORD_ERROR_PX, Pattern};
 use prefilter::scene::{Mesh, Projection, Scene};
 
-const NAMES: [&str; 21] = [
+const NAMES: [&str; 22] = [
     "crow-parabolas",
     "slender-triangle",
     "picket-fence",
@@ -28,6 +28,7 @@ const NAMES: [&str; 21] = [
     "cyclic-overlap",
     "coplanar-decals",
     "horizontal-edge",
+    "checker-horizon",
     "mesh-field",
     "faceted-field",
     "layers-20k",

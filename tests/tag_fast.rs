@@ -92,6 +92,7 @@ fn push(scene: &mut ScreenScene, mut vertices: Vec<ScreenVertex>, facing: Facing
         depth: Plane::fit(&fit),
         color: ColorPlane::constant(vertices[0].color),
         vertices,
+        textures: None,
     });
 }
 

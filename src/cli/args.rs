@@ -25,8 +25,8 @@ impl FromStr for Size {
     }
 }
 
-/// What to render, shared by `render` and `compare`: the scene, the filter, the size and the
-/// animation time.
+/// What to render, shared by `render` and `compare`: the scene, the filter, the texture
+/// lookup, the size and the animation time.
 #[derive(clap::Args, Debug, Clone)]
 pub struct SceneArgs {
     /// A built-in scene name (see `prefilter scenes`) or a .gltf/.glb file.
@@ -37,6 +37,10 @@ pub struct SceneArgs {
     /// Image size WxH (default: the scene's own).
     #[arg(long)]
     pub size: Option<Size>,
+    /// Texture lookup of every method: sat (the summed-area average over the pixel's
+    /// footprint), mip (trilinear), bilinear or nearest (point lookups, which alias).
+    #[arg(long, default_value_t = prefilter::texture::TextureFilter::default())]
+    pub texture: prefilter::texture::TextureFilter,
     /// Animation time of a built-in scene (finite, at most 1e6 in magnitude).
     #[arg(
         short = 't',

@@ -69,7 +69,8 @@ pub fn run(args: CompareArgs) -> Result<(), Box<dyn std::error::Error>> {
     let scene = source.load(args.view.size(), args.view.time, &args.gltf.options())?;
     prefilter::raster::check_image_size(scene.width, scene.height)?;
     let (w, h) = (scene.width, scene.height);
-    let screen = project_prepared(&scene, w, h, methods.iter().any(Method::uses_adjacency));
+    let mut screen = project_prepared(&scene, w, h, methods.iter().any(Method::uses_adjacency));
+    screen.set_texture_filter(args.view.texture);
     let options = CompareOptions {
         methods,
         filter: args.view.filter,

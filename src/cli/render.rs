@@ -113,7 +113,8 @@ pub fn run(args: RenderArgs) -> Result<(), Box<dyn std::error::Error>> {
     let scene = source.load(size, args.view.time, &args.gltf.options())?;
     prefilter::raster::check_image_size(scene.width, scene.height)?;
     let (w, h) = (scene.width, scene.height);
-    let screen = project_prepared(&scene, w, h, method.uses_adjacency());
+    let mut screen = project_prepared(&scene, w, h, method.uses_adjacency());
+    screen.set_texture_filter(args.view.texture);
     method.validate(&screen)?;
     let start = Instant::now();
     let mut rendered = method.render(&screen, args.view.filter)?;
@@ -151,8 +152,13 @@ pub fn run(args: RenderArgs) -> Result<(), Box<dyn std::error::Error>> {
         let path = file.path().display().to_string();
         file.commit().map_err(|e| format!("{path}: {e}"))?;
     }
+    let texture = if screen.is_textured() {
+        format!(", texture {}", args.view.texture)
+    } else {
+        String::new()
+    };
     println!(
-        "{}: {}x{} with {} ({}) in {:.1} ms, {} polygons, {:.1} bytes/pixel -> {}",
+        "{}: {}x{} with {} ({}{texture}) in {:.1} ms, {} polygons, {:.1} bytes/pixel -> {}",
         source.name(),
         scene.width,
         scene.height,

@@ -128,6 +128,7 @@ impl ScreenScene {
                     b: fit(&|v| f64::from(v.color.z)),
                 },
                 vertices,
+                textures: None,
             });
             ids.push(id);
         }

@@ -16,6 +16,8 @@ use glam::{DVec2, Vec3};
 
 use super::adjacency::SceneAdjacency;
 use crate::scene::Rgb;
+use crate::texture::TextureFilter;
+use crate::texture::surface::SurfaceTextures;
 
 /// Stable polygon id: its index in [`ScreenScene::polygons`], assigned in scene order
 /// (mesh by mesh, polygon by polygon, clipped pieces in order), never by arrival order.
@@ -190,6 +192,9 @@ pub struct ScreenPolygon {
     pub depth: Plane,
     /// Colour as a function of `(x, y)` (fitted through the vertex colours).
     pub color: ColorPlane,
+    /// Textures, if the material has any; methods ask for the colour through
+    /// [`ScreenPolygon::color_at`].
+    pub textures: Option<Arc<SurfaceTextures>>,
 }
 
 impl ScreenPolygon {
@@ -338,8 +343,24 @@ impl ScreenScene {
                 c: z,
             },
             color: ColorPlane::constant(color),
+            textures: None,
         });
         Some(id)
+    }
+
+    /// Sets the texture lookup of every textured polygon (the `--texture` knob; projection
+    /// gives [`TextureFilter::default`]).
+    pub fn set_texture_filter(&mut self, filter: TextureFilter) {
+        for p in &mut self.polygons {
+            if let Some(t) = &mut p.textures {
+                Arc::make_mut(t).filter = filter;
+            }
+        }
+    }
+
+    /// Whether any polygon is textured.
+    pub fn is_textured(&self) -> bool {
+        self.polygons.iter().any(|p| p.textures.is_some())
     }
 }
 

@@ -57,7 +57,10 @@
 //!    the material is double-sided (kept with [`Facing::Back`], shaded with the flipped
 //!    normal). Every emitted piece is reordered to positive area (screen clockwise). `culled`
 //!    counts dropped pieces: one per polygon, or per triangle of a triangulated one.
-//! 6. **Planes**: `depth` is [`Plane::fit`] over `(pos, z)` and `color` one fit per channel.
+//! 6. **Planes**: `depth` is [`Plane::fit`] over `(pos, z)` and `color` one fit per channel;
+//!    a textured mesh's polygons also get `u·q`, `v·q` and `q = 1/d` (1 orthographic) fitted
+//!    per texture ([`TextureMap`]), and carry the material's emission there instead of in
+//!    their vertex colours.
 //!    Both are exact (to rounding) for triangles, for flat colours, and — depth — for any planar
 //!    polygon; for non-planar polygons and for Gouraud colours on polygons of more than three
 //!    vertices they are least-squares fits, so the plane may differ slightly from the vertex
@@ -68,9 +71,10 @@
 //! vertex counts plus the index). Keys are `u32`: they stay unique while the scene holds fewer
 //! than 2³² vertices plus clip-created vertices.
 //!
-//! Bad input never panics. Out-of-range vertex indices or offsets and non-finite values make a
-//! polygon `degenerate`; a mesh whose material index is out of range has all its polygons
-//! counted `degenerate`; a camera that cannot project (non-positive or non-finite `yfov`,
+//! Bad input never panics. Out-of-range vertex indices or offsets and non-finite values
+//! (texture coordinates included) make a polygon `degenerate`; a mesh whose material index is
+//! out of range has all its polygons counted `degenerate`; a camera that cannot project
+//! (non-positive or non-finite `yfov`,
 //! `aspect`, `xmag`, `ymag`, perspective `znear ≤ 0`) counts every polygon `degenerate`, and an
 //! empty depth range (`zfar ≤ znear`) counts every polygon `outside_depth_range`.
 //!
@@ -78,6 +82,7 @@
 //! per-polygon allocation is the output vertex list.
 
 use std::collections::HashMap;
+use std::sync::Arc;
 
 use glam::{DMat4, DVec2, DVec3, Vec3};
 
@@ -85,7 +90,9 @@ use crate::geometry::clip::{is_convex, signed_area};
 use crate::geometry::{
     ColorPlane, Facing, Plane, ProjectionStats, ScreenPolygon, ScreenScene, ScreenVertex,
 };
-use crate::scene::{Material, Mesh, Projection, Scene};
+use crate::scene::{Material, Mesh, MeshTexture, Projection, Scene};
+use crate::texture::TextureFilter;
+use crate::texture::surface::{SurfaceTextures, TextureMap};
 
 /// Polygons (and fan pieces) whose absolute shoelace area is below this, in px², are
 /// degenerate and skipped.
@@ -287,22 +294,27 @@ fn bounding_box_far(scene: &Scene, view: &DMat4) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
-/// A polygon vertex in camera space with its colours for both facings.
+/// A polygon vertex in camera space with its colours for both facings and its texture
+/// coordinates (base colour, emission; zero without textures).
 #[derive(Clone, Copy, Debug)]
 struct ClipVertex {
     pos: DVec3,
     front: DVec3,
     back: DVec3,
+    uv: [DVec2; 2],
     key: u32,
 }
 
-/// A projected vertex, still carrying both colours.
+/// A projected vertex, still carrying both colours, with its texture coordinates and
+/// `q = 1/d` (1 for orthographic views).
 #[derive(Clone, Copy, Debug)]
 struct Projected {
     pos: DVec2,
     z: f64,
     front: Vec3,
     back: Vec3,
+    uv: [DVec2; 2],
+    q: f64,
     key: u32,
 }
 
@@ -501,6 +513,14 @@ impl Projector {
                 .as_ref()
                 .is_some_and(|n| n.get(*i as usize).is_some())
         };
+        let textures = [&mesh.base_texture, &mesh.emissive_texture];
+        // A textured polygon adds its emission per pixel (it is multiplied by a texture or
+        // added after one); an untextured one carries it in its vertex colours.
+        let emissive = if textures.iter().any(|t| t.is_some()) {
+            Vec3::ZERO
+        } else {
+            material.emissive
+        };
         let face_normal = if material.lit && !indices.iter().all(has_normal) {
             match newell_normal(&mesh.positions, indices) {
                 Some(n) => n,
@@ -528,24 +548,33 @@ impl Projector {
                     .copied()
                     .unwrap_or(face_normal);
                 let lighting = &ctx.scene.lighting;
-                let front = lighting.shade(base, normal) + material.emissive;
+                let front = lighting.shade(base, normal) + emissive;
                 let back = if material.double_sided {
-                    lighting.shade(base, -normal) + material.emissive
+                    lighting.shade(base, -normal) + emissive
                 } else {
                     front
                 };
                 (front, back)
             } else {
-                let own = base + material.emissive;
-                (own, own)
+                (base + emissive, base + emissive)
             };
             if !(pos.is_finite() && front.is_finite() && back.is_finite()) {
                 return false;
+            }
+            let mut uv = [DVec2::ZERO; 2];
+            for (slot, texture) in uv.iter_mut().zip(textures) {
+                if let Some(t) = texture {
+                    match t.uv.get(i as usize) {
+                        Some(c) if c.is_finite() => *slot = c.as_dvec2(),
+                        _ => return false,
+                    }
+                }
             }
             self.poly.push(ClipVertex {
                 pos,
                 front: front.as_dvec3(),
                 back: back.as_dvec3(),
+                uv,
                 key: ctx.key_base.wrapping_add(i),
             });
         }
@@ -579,6 +608,7 @@ impl Projector {
                     pos,
                     front: a.front.lerp(b.front, t),
                     back: a.back.lerp(b.back, t),
+                    uv: [0, 1].map(|k| a.uv[k].lerp(b.uv[k], t)),
                     key: self.next_key,
                 });
                 self.next_key = self.next_key.wrapping_add(1);
@@ -629,11 +659,16 @@ impl Projector {
                     *next_key = next_key.wrapping_add(1);
                     key
                 });
+                // `uv·q` and `q` are affine on the screen; `uv` is their ratio.
+                let q = a.q + t * (b.q - a.q);
+                let uv = [0, 1].map(|k| (a.uv[k] * a.q + t * (b.uv[k] * b.q - a.uv[k] * a.q)) / q);
                 self.guarded.push(Projected {
                     pos,
                     z: a.z + t * (b.z - a.z),
                     front: a.front + (t as f32) * (b.front - a.front),
                     back: a.back + (t as f32) * (b.back - a.back),
+                    uv,
+                    q,
                     key,
                 });
             }
@@ -656,11 +691,18 @@ impl Projector {
             if self.screen.last().is_some_and(|last| last.pos == pos) {
                 continue;
             }
+            let q = if self.lens.perspective {
+                1.0 / -v.pos.z
+            } else {
+                1.0
+            };
             self.screen.push(Projected {
                 pos,
                 z,
                 front: v.front.as_vec3(),
                 back: v.back.as_vec3(),
+                uv: v.uv,
+                q,
                 key: v.key,
             });
         }
@@ -714,6 +756,7 @@ impl Projector {
             g: fit(|v| v.color.y as f64),
             b: fit(|v| v.color.z as f64),
         };
+        let textures = self.textures(ctx, piece);
         out.polygons.push(ScreenPolygon {
             id: out.polygons.len() as u32,
             surface: ctx.surface,
@@ -722,7 +765,43 @@ impl Projector {
             vertices,
             depth,
             color,
+            textures,
         });
+    }
+
+    /// The texture maps of one piece: `U = u·q`, `V = v·q` and `Q = q` fitted like the other
+    /// planes (affine on the screen, so the division gives perspective-correct coordinates).
+    fn textures(
+        &mut self,
+        ctx: &PolygonContext,
+        piece: &[Projected],
+    ) -> Option<Arc<SurfaceTextures>> {
+        let mesh = ctx.mesh;
+        if mesh.base_texture.is_none() && mesh.emissive_texture.is_none() {
+            return None;
+        }
+        let mut map = |slot: usize, texture: &Option<MeshTexture>| {
+            let texture = texture.as_ref()?.texture.clone();
+            let mut fit = |value: &dyn Fn(&Projected) -> f64| {
+                self.samples.clear();
+                self.samples.extend(piece.iter().map(|v| (v.pos, value(v))));
+                Plane::fit(&self.samples)
+            };
+            Some(TextureMap {
+                texture,
+                u: fit(&|v| v.uv[slot].x * v.q),
+                v: fit(&|v| v.uv[slot].y * v.q),
+                q: fit(&|v| v.q),
+            })
+        };
+        let base = map(0, &mesh.base_texture);
+        let emission = map(1, &mesh.emissive_texture);
+        Some(Arc::new(SurfaceTextures {
+            filter: TextureFilter::default(),
+            base,
+            emissive: ctx.material.emissive,
+            emission,
+        }))
     }
 }
 

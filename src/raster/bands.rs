@@ -31,6 +31,7 @@ use crate::geometry::floor::floor_i64;
 use crate::geometry::{ColorPlane, Plane, ScreenPolygon, ScreenScene};
 use crate::ordered::ordered_bits;
 use crate::scene::Rgb;
+use crate::texture::surface::Lookup;
 
 /// Pixel rows per band of the banded renderers. Fixed, so that the work split — and with it
 /// every floating-point sum — is the same for any thread count.
@@ -233,6 +234,7 @@ impl<'a> ZBand<'a> {
         rows: Range<u32>,
         polygons: &[u32],
         colors: &mut [Rgb],
+        lookup: Lookup,
     ) -> u64 {
         let w = lattice.nx as usize;
         let first = rows.start as usize * w;
@@ -250,7 +252,7 @@ impl<'a> ZBand<'a> {
                 shader.shade(span, |m, z, color| {
                     let i = row + m as usize;
                     if self.test(i, z, &mut contender) {
-                        colors[i] = color;
+                        colors[i] = poly.textured(color, lattice.x(m), span.y, lookup);
                     }
                 });
             });
@@ -448,8 +450,13 @@ mod tests {
             let mut scratch = Vec::new();
             let mut colors = vec![Vec3::ONE; 16];
             let mut band = ZBand::new(p, &mut scratch, 16);
-            let samples =
-                band.draw_centres::<ShaderInterpolator>(&lattice, 0..4, &order, &mut colors);
+            let samples = band.draw_centres::<ShaderInterpolator>(
+                &lattice,
+                0..4,
+                &order,
+                &mut colors,
+                Lookup::for_samples(1),
+            );
             assert_eq!(samples, 48);
             assert!(band.keys().iter().all(|k| k.polygon() == Some(front)));
             assert!(

@@ -226,6 +226,14 @@ pub fn check_scene(scene: &ScreenScene, ids_in_order: bool) -> Result<(), Render
         if !planes.into_iter().all(f64::is_finite) {
             return Err(bad(k, "has a NaN or infinite depth or colour plane".into()));
         }
+        if let Some(t) = &poly.textures
+            && !(t.emissive.is_finite() && t.maps().all(|m| m.is_finite()))
+        {
+            return Err(bad(
+                k,
+                "has a NaN or infinite texture plane or emission".into(),
+            ));
+        }
         if !convex_clockwise(poly) {
             return Err(bad(
                 k,
@@ -374,7 +382,19 @@ impl Method {
     /// ```
     pub fn render(&self, scene: &ScreenScene, filter: Filter) -> Result<Rendered, RenderError> {
         self.validate(scene)?;
-        Ok(self.renderer().render(scene, filter))
+        let mut rendered = self.renderer().render(scene, filter);
+        if matches!(self, Method::Scanline(_)) && scene.is_textured() {
+            let untextured = scene
+                .polygons
+                .iter()
+                .filter(|p| p.textures.is_some())
+                .count();
+            rendered.stats.notes.push(format!(
+                "scanline does not look textures up: {untextured} textured polygons drawn with \
+                 their colour planes alone"
+            ));
+        }
+        Ok(rendered)
     }
 
     /// [`Method::render`] with bands of `band_rows` pixel rows (at least 1) where the method

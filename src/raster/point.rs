@@ -34,6 +34,7 @@ use super::{RenderStats, Rendered, Renderer};
 use crate::filter::Filter;
 use crate::geometry::ScreenScene;
 use crate::imaging::LinearImage;
+use crate::texture::surface::Lookup;
 
 /// One sample at each pixel centre.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -67,7 +68,13 @@ impl PointSampler {
                 Vec::new,
                 |scratch, rows, polygons, pixels| {
                     ZBand::new(&scene.polygons, scratch, pixels.len())
-                        .draw_centres::<ShaderInterpolator>(&lattice, rows, polygons, pixels)
+                        .draw_centres::<ShaderInterpolator>(
+                            &lattice,
+                            rows,
+                            polygons,
+                            pixels,
+                            Lookup::for_samples(1),
+                        )
                 },
             );
             (image, samples)

@@ -40,6 +40,7 @@ use crate::geometry::adjacency::Adjacency;
 use crate::geometry::tagging::{TagOptions, Tags, segment_footprint_pixels};
 use crate::geometry::{ColorPlane, ScreenScene};
 use crate::imaging::LinearImage;
+use crate::texture::surface::Lookup;
 
 /// Options of the depth-priority method.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -117,6 +118,7 @@ impl PriorityOptions {
         let coverage = Coverage::new(filter, self.coverage).expect("validated coverage mode");
         let (w, h) = (scene.width, scene.height);
         let r = filter.radius();
+        let lookup = Lookup::for_filter(filter);
         let tags = self.adjacency.then(|| {
             stats.time("tag", || {
                 Tags::build(scene, &Adjacency::of(scene), r, &TagOptions::DEFAULT)
@@ -144,6 +146,16 @@ impl PriorityOptions {
                     let (mut fragments, mut samples) = (0u64, 0u64);
                     for &k in polys {
                         let poly = &scene.polygons[k as usize];
+                        // A textured polygon's weighted colour is `F` times its filtered
+                        // texture at the pixel's centre, not the colour plane's integral.
+                        let textured = |k: usize, f: f64, col: DVec3| match poly.textures {
+                            None => col,
+                            Some(_) => {
+                                let (i, j) = (k % w as usize, k / w as usize);
+                                let c = poly.color_at(i as f64 + 0.5, j as f64 + 0.5, lookup);
+                                c.as_dvec3() * f
+                            }
+                        };
                         let points = poly.point_vec();
                         let Some(tags) = &tags else {
                             let all = |_| true;
@@ -156,7 +168,7 @@ impl PriorityOptions {
                                 rows.clone(),
                                 all,
                                 |k, f, col| {
-                                    composite(&mut pixels[k - first], f, col);
+                                    composite(&mut pixels[k - first], f, textured(k, f, col));
                                     fragments += 1;
                                 },
                             );
@@ -187,7 +199,7 @@ impl PriorityOptions {
                             for i in span.start..span.end {
                                 let k = span.row as usize * w as usize + i as usize - first;
                                 if !own[k] {
-                                    pixels[k] = poly.color.at(lattice.x(i), span.y);
+                                    pixels[k] = poly.color_at(lattice.x(i), span.y, lookup);
                                     samples += 1;
                                 }
                             }
@@ -203,7 +215,7 @@ impl PriorityOptions {
                                 rows.clone(),
                                 owned,
                                 |k, f, col| {
-                                    composite(&mut pixels[k - first], f, col);
+                                    composite(&mut pixels[k - first], f, textured(k, f, col));
                                     fragments += 1;
                                 },
                             );

@@ -59,6 +59,7 @@ use crate::filter::{DiscreteKernel, Filter};
 use crate::geometry::ScreenScene;
 use crate::imaging::LinearImage;
 use crate::rng::SplitMix64;
+use crate::texture::surface::Lookup;
 
 /// Largest `N` of `grid:N` and `jittered:N` (N² = 4096 sub-samples per pixel). Larger values
 /// are refused by the parser and clamped (with a note in the stats) by the renderer.
@@ -450,6 +451,7 @@ impl SupersampleOptions {
         }
         let (width, height) = (scene.width, scene.height);
         let spp = self.pattern.samples_per_pixel();
+        let lookup = Lookup::for_samples(spp);
         let sub_count = scene.pixel_count() * spp;
         let mut colors = buffer::filled(scene.background, sub_count);
         let layers = self.pattern.layers(width, height);
@@ -489,7 +491,8 @@ impl SupersampleOptions {
                                     let s = (row_sample + m % f) as usize;
                                     let idx = (row_base + i) * spp + s;
                                     if zbuffer.test(idx, z, &mut contender) {
-                                        colors[idx] = color;
+                                        let x = layer.lattice.x(m);
+                                        colors[idx] = poly.textured(color, x, span.y, lookup);
                                     }
                                 });
                             });

@@ -7,7 +7,11 @@ pub mod gltf;
 pub mod patterns;
 pub mod source;
 
-use glam::{Mat4, Vec3};
+use std::sync::Arc;
+
+use glam::{Mat4, Vec2, Vec3};
+
+use crate::texture::Texture;
 
 /// Linear RGB, `f32` per channel.
 pub type Rgb = Vec3;
@@ -115,6 +119,20 @@ pub struct Mesh {
     pub offsets: Vec<u32>,
     /// Index into [`Scene::materials`].
     pub material: usize,
+    /// The material's base-colour texture: its texels multiply the colour.
+    pub base_texture: Option<MeshTexture>,
+    /// The material's emissive texture: its texels multiply [`Material::emissive`].
+    pub emissive_texture: Option<MeshTexture>,
+}
+
+/// A texture a mesh's material applies, with the mesh's coordinates into it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshTexture {
+    /// The texture (linear RGBA, shared by every mesh that uses it).
+    pub texture: Arc<Texture>,
+    /// Texture coordinates of every vertex (glTF's: `(0, 0)` is the image's top-left
+    /// corner, `(1, 1)` its bottom-right), any transform already applied.
+    pub uv: Vec<Vec2>,
 }
 
 impl Mesh {

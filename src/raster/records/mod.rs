@@ -62,6 +62,7 @@ use crate::geometry::clip::HalfPlane;
 use crate::geometry::tagging::{PolygonShapes, TagOptions, Tags};
 use crate::geometry::{Plane, ScreenPolygon, ScreenScene};
 use crate::imaging::LinearImage;
+use crate::texture::surface::Lookup;
 
 /// Which depth a fragment keeps.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -297,6 +298,7 @@ impl RecordsOptions {
         let coverage = Coverage::new(filter, self.coverage).expect("validated coverage mode");
         let masks = MaskCoverage::new(filter, self.mask_bits).expect("validated mask bits");
         let r = filter.radius();
+        let lookup = Lookup::for_filter(filter);
         let (w, h) = (scene.width, scene.height);
         let pixels = scene.pixel_count();
         let geometric = self.resolve == ResolveMode::Geometry;
@@ -369,7 +371,7 @@ impl RecordsOptions {
                                     let mut zbuffer =
                                         ZBand::new(&scene.polygons, scratch, color.len());
                                     zbuffer.draw_centres::<PlaneShader>(
-                                        &lattice, rows, polygons, color,
+                                        &lattice, rows, polygons, color, lookup,
                                     );
                                     for (id, key) in sampled.iter_mut().zip(zbuffer.keys()) {
                                         *id = key.polygon().unwrap_or(NOT_SAMPLED);
@@ -715,6 +717,7 @@ impl Band {
     /// polygon and pixel. Only each polygon's [`Window`] is walked: outside it every pixel
     /// of the span is untagged or hidden.
     fn draw_fragments(&mut self, shared: &Shared<'_>, coverage: &Coverage) {
+        let lookup = Lookup::for_filter(coverage.filter());
         for (slot, (&p, window)) in self.footprint.iter().zip(&self.visible).enumerate() {
             if window.rows.is_empty() {
                 continue;
@@ -755,7 +758,7 @@ impl Band {
                             dz_dx: setup.dz.0 as f32,
                             dz_dy: setup.dz.1 as f32,
                             tie: setup.tie,
-                            color: poly.color.at(c.x, c.y),
+                            color: poly.color_at(c.x, c.y, lookup),
                             coverage: f as f32,
                             full: interior,
                             surface: poly.surface,

@@ -265,8 +265,15 @@ impl<'a> Prepared<'a> {
         if !clipped.is_empty() {
             counts.footprint_pixels += 1;
         }
+        let textured = || {
+            clipped
+                .iter()
+                .any(|c| self.scene.polygons[c.index].textures.is_some())
+        };
         let reason = if self.options.mode == ReferenceMode::Supersampled {
             Reason::Requested
+        } else if textured() {
+            Reason::Textured
         } else {
             match self.exact_value(&clipped, center) {
                 Ok(v) => return (v, PixelPath::Exact, 0.0),
@@ -334,11 +341,12 @@ fn assemble(
     let unresolved = count(&|p| matches!(p, PixelPath::Unresolved(_)));
     stats.notes.push(format!(
         "reference {}: {exact} exact pixels, {sampled} supersampled, {unresolved} unresolved \
-         (not exact: {} interpenetrating, {} cyclic, {} too complex, {} requested)",
+         (not exact: {} interpenetrating, {} cyclic, {} too complex, {} textured, {} requested)",
         options.mode,
         by_reason(Reason::Interpenetrating),
         by_reason(Reason::Cyclic),
         by_reason(Reason::TooComplex),
+        by_reason(Reason::Textured),
         by_reason(Reason::Requested),
     ));
     let order = prepared.rule.order;

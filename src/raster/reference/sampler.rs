@@ -17,6 +17,7 @@ pub(super) struct Candidate {
     index: usize,
 }
 use crate::rng::SplitMix64;
+use crate::texture::surface::Lookup;
 
 impl Prepared<'_> {
     /// Mean of the replicas and its standard error (RMS over channels).
@@ -113,7 +114,11 @@ impl Prepared<'_> {
             }
         }
         best.map(|(_, k)| {
-            let c = &self.scene.polygons[k].color;
+            let poly = &self.scene.polygons[k];
+            if poly.textures.is_some() {
+                return poly.color_at(p.x, p.y, Lookup::Exact).as_dvec3();
+            }
+            let c = &poly.color;
             DVec3::new(c.r.at(p.x, p.y), c.g.at(p.x, p.y), c.b.at(p.x, p.y))
         })
     }

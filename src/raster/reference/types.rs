@@ -147,6 +147,9 @@ pub enum Reason {
     Cyclic,
     /// The visible-piece list outgrew [`ReferenceOptions::max_pieces`].
     TooComplex,
+    /// A textured polygon reaches the footprint: its colour is not a plane, so the
+    /// supersampler integrates the texture's continuous reconstruction.
+    Textured,
 }
 
 impl From<&NotLayered> for Reason {

@@ -15,6 +15,7 @@ pub(super) enum Use {
     Position,
     Normal,
     Color,
+    TexCoord,
     Indices,
 }
 
@@ -24,6 +25,7 @@ impl Use {
             Self::Position => "POSITION",
             Self::Normal => "NORMAL",
             Self::Color => "COLOR_0",
+            Self::TexCoord => "TEXCOORD",
             Self::Indices => "indices",
         }
     }
@@ -32,6 +34,7 @@ impl Use {
         match self {
             Self::Position | Self::Normal => "VEC3 of FLOAT",
             Self::Color => "VEC3 or VEC4 of FLOAT, normalized UNSIGNED_BYTE or UNSIGNED_SHORT",
+            Self::TexCoord => "VEC2 of FLOAT, normalized UNSIGNED_BYTE or UNSIGNED_SHORT",
             Self::Indices => "SCALAR of UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT",
         }
     }
@@ -43,6 +46,9 @@ impl Use {
             Self::Color => {
                 matches!(ty, Type::Vec3 | Type::Vec4)
                     && (c == F32 || (normalized && matches!(c, U8 | U16)))
+            }
+            Self::TexCoord => {
+                ty == Type::Vec2 && (c == F32 || (normalized && matches!(c, U8 | U16)))
             }
             Self::Indices => ty == Type::Scalar && !normalized && matches!(c, U8 | U16 | U32),
         }

@@ -89,8 +89,43 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), String> {
         .ok_or_else(|| "GLB has no JSON chunk".to_owned())
 }
 
+/// Reads at most `limit` bytes of the file a relative URI names in `base_dir`; with
+/// `allow_outside_folder` false the file must resolve (after `..` and symbolic links) inside
+/// `base_dir`. The error is the reason, without the file's name.
+pub(super) fn read_relative(
+    uri: &str,
+    base_dir: Option<&Path>,
+    allow_outside_folder: bool,
+    limit: u64,
+) -> Result<Vec<u8>, String> {
+    let relative = uri_to_path(uri)
+        .filter(|p| p.is_relative() && !uri.contains("://"))
+        .ok_or_else(|| "only relative file URIs are supported".to_owned())?;
+    let dir = base_dir.ok_or_else(|| "no base directory to resolve an external file".to_owned())?;
+    let path = dir.join(relative);
+    if !allow_outside_folder {
+        let inside = std::fs::canonicalize(dir)
+            .and_then(|dir| std::fs::canonicalize(&path).map(|file| file.starts_with(dir)));
+        match inside {
+            Ok(true) => {}
+            Ok(false) => {
+                return Err(format!(
+                    "{} is outside the file's folder (allow it with --allow-outside-folder)",
+                    path.display()
+                ));
+            }
+            Err(e) => return Err(format!("{}: {e}", path.display())),
+        }
+    }
+    let mut data = Vec::new();
+    std::fs::File::open(&path)
+        .and_then(|f| f.take(limit).read_to_end(&mut data))
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(data)
+}
+
 /// Decodes a `data:` URI with base64 payload.
-fn decode_data_uri(uri: &str) -> Result<Vec<u8>, String> {
+pub(super) fn decode_data_uri(uri: &str) -> Result<Vec<u8>, String> {
     let (header, payload) = uri
         .split_once(',')
         .ok_or_else(|| "data URI without a comma".to_owned())?;
@@ -144,44 +179,10 @@ impl<'a> Loader<'a> {
                 Some(uri) if uri.starts_with("data:") => {
                     Cow::Owned(decode_data_uri(uri).map_err(|r| missing("data URI", r))?)
                 }
-                Some(uri) => {
-                    let relative = uri_to_path(uri)
-                        .filter(|p| p.is_relative() && !uri.contains("://"))
-                        .ok_or_else(|| {
-                            missing(uri, "only relative file URIs are supported".into())
-                        })?;
-                    let dir = base_dir.ok_or_else(|| {
-                        missing(
-                            uri,
-                            "no base directory to resolve an external buffer".into(),
-                        )
-                    })?;
-                    let path = dir.join(relative);
-                    if !allow_outside_folder {
-                        let inside = std::fs::canonicalize(dir).and_then(|dir| {
-                            std::fs::canonicalize(&path).map(|file| file.starts_with(dir))
-                        });
-                        match inside {
-                            Ok(true) => {}
-                            Ok(false) => {
-                                return Err(missing(
-                                    uri,
-                                    format!(
-                                        "{} is outside the file's folder (allow it with \
-                                         --allow-outside-folder)",
-                                        path.display()
-                                    ),
-                                ));
-                            }
-                            Err(e) => return Err(missing(uri, format!("{}: {e}", path.display()))),
-                        }
-                    }
-                    let mut data = Vec::new();
-                    std::fs::File::open(&path)
-                        .and_then(|f| f.take(needed).read_to_end(&mut data))
-                        .map_err(|e| missing(uri, format!("{}: {e}", path.display())))?;
-                    Cow::Owned(data)
-                }
+                Some(uri) => Cow::Owned(
+                    read_relative(uri, base_dir, allow_outside_folder, needed)
+                        .map_err(|r| missing(uri, r))?,
+                ),
             };
             if (data.len() as u64) < needed {
                 return Err(GltfError::ShortBuffer {

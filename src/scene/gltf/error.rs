@@ -40,6 +40,14 @@ pub enum GltfError {
         uri: String,
         reason: String,
     },
+    /// A texture's image cannot be read or decoded.
+    #[error("{file}: image {image} ({uri}) cannot be loaded: {reason}")]
+    BadImage {
+        file: String,
+        image: usize,
+        uri: String,
+        reason: String,
+    },
     #[error("{file}: buffer {buffer} is too short: byteLength {needed} bytes, got {got}")]
     ShortBuffer {
         file: String,
@@ -108,6 +116,7 @@ impl GltfError {
             | Self::Invalid { file, .. }
             | Self::UnsupportedExtension { file, .. }
             | Self::MissingBuffer { file, .. }
+            | Self::BadImage { file, .. }
             | Self::ShortBuffer { file, .. }
             | Self::OutOfBounds { file, .. }
             | Self::IndexOutOfRange { file, .. }

@@ -83,6 +83,7 @@ mod container;
 mod error;
 mod material;
 mod primitive;
+mod texture;
 mod traversal;
 mod weld;
 
@@ -98,6 +99,7 @@ use super::{Material, Mesh, Scene};
 use camera::framing_camera;
 use container::split_container;
 pub use error::GltfError;
+use texture::Textures;
 use traversal::estimate;
 
 /// Required extensions this loader understands; any other name in `extensionsRequired` is
@@ -220,6 +222,11 @@ pub struct LoadStats {
     pub other_lights_ignored: usize,
     /// The up-front memory estimate, bytes.
     pub estimated_bytes: u64,
+    /// Textures decoded (one per image and pair of wrap modes).
+    pub textures: usize,
+    /// Material textures not drawn because their image is not PNG or JPEG (KTX2, WebP, …)
+    /// or comes only from an extension; the material shows its factors there.
+    pub textures_unsupported: usize,
 }
 
 /// Loads a `.gltf` or `.glb` file; external buffers are resolved relative to its directory.
@@ -425,6 +432,14 @@ impl<'a> Loader<'a> {
             .enumerate()
             .map(|(i, m)| self.material(i, m))
             .collect::<Result<Vec<_>, _>>()?;
+        let mut textures = Textures::new(base_dir, options);
+        let material_textures = root
+            .materials
+            .iter()
+            .enumerate()
+            .map(|(i, m)| self.material_textures(i, m, &mut textures, &mut stats))
+            .collect::<Result<Vec<_>, _>>()?;
+        stats.textures = textures.loaded.len();
         let mut default_material = None;
         let mut meshes = Vec::new();
         for (mesh_index, instance) in &traversal.meshes {
@@ -446,7 +461,10 @@ impl<'a> Loader<'a> {
                     }),
                 };
                 let what = format!("mesh {mesh_index} primitive {p}");
-                if let Some(out) = self.primitive(&what, prim, instance, material, &mut stats)? {
+                let maps = material_textures.get(material).cloned().unwrap_or_default();
+                if let Some(out) =
+                    self.primitive(&what, prim, instance, (material, &maps), &mut stats)?
+                {
                     meshes.push(out);
                 }
             }

@@ -7,6 +7,7 @@ use gltf::json::mesh::{Mode, Semantic};
 use gltf::json::validation::Checked;
 
 use super::accessor::Use;
+use super::texture::MaterialTextures;
 use super::traversal::Instance;
 use super::weld::{Welder, canonical};
 use super::{GltfError, LoadStats, Loader};
@@ -27,7 +28,7 @@ impl Loader<'_> {
         what: &str,
         prim: &json::mesh::Primitive,
         instance: &Instance,
-        material: usize,
+        (material, maps): (usize, &MaterialTextures),
         stats: &mut LoadStats,
     ) -> Result<Option<Mesh>, GltfError> {
         let mode = match prim.mode {
@@ -90,6 +91,25 @@ impl Loader<'_> {
                 element,
             });
         }
+        let uv = [&maps.base, &maps.emissive].map(|r| {
+            r.as_ref().map(|r| {
+                self.texcoords(what, prim, r, n)
+                    .map(|uv| (r.texture.clone(), uv))
+            })
+        });
+        let [base_uv, emissive_uv] = uv;
+        let uv = [base_uv.transpose()?, emissive_uv.transpose()?];
+        if let Some(element) = uv
+            .iter()
+            .flatten()
+            .find_map(|(_, uv)| uv.iter().position(|c| !c.is_finite()))
+        {
+            return Err(GltfError::NonFinite {
+                file: self.file.to_owned(),
+                what: format!("{what}: transformed TEXCOORD (as f32)"),
+                element,
+            });
+        }
         let indices: Vec<u32> = match prim.indices {
             Some(a) => {
                 let (_, v) = self.read(a.value(), Use::Indices, None)?;
@@ -141,7 +161,7 @@ impl Loader<'_> {
             }
         };
         let mirrored = world.determinant() < 0.0;
-        let mut welder = Welder::new(material, n, normals.is_some(), colors.is_some());
+        let mut welder = Welder::new(material, n, normals.is_some(), colors.is_some(), &uv);
         for [a, b, c] in triangles {
             let (a, b, c) = (a as usize, b as usize, c as usize);
             let [pa, pb, pc] = [a, b, c].map(|i| positions[i].as_dvec3());
@@ -150,8 +170,8 @@ impl Loader<'_> {
                 continue;
             }
             let order = if mirrored { [a, c, b] } else { [a, b, c] };
-            let tri =
-                order.map(|i| welder.vertex(i, &positions, normals.as_deref(), colors.as_deref()));
+            let tri = order
+                .map(|i| welder.vertex(i, &positions, normals.as_deref(), colors.as_deref(), &uv));
             welder.mesh.push_polygon(&tri);
         }
         stats.vertices_welded += welder.welded;

@@ -1,12 +1,19 @@
 //! Welding (DESIGN §6): the vertices of one emitted mesh that are bitwise identical in every
-//! attribute the renderer uses share one index, so the adjacent-polygon list finds their edges.
+//! attribute the renderer uses (texture coordinates of the material's textures included) share
+//! one index, so the adjacent-polygon list finds their edges.
 
 use std::collections::HashMap;
 use std::collections::hash_map::Entry;
+use std::sync::Arc;
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
-use crate::scene::{Mesh, Rgb};
+use crate::scene::{Mesh, MeshTexture, Rgb};
+use crate::texture::Texture;
+
+/// A primitive's texture coordinates per texture slot (base colour, emission): the texture's
+/// index and one coordinate pair per source vertex.
+pub(super) type SlotCoordinates = [Option<(Arc<Texture>, Vec<Vec2>)>; 2];
 
 /// `-0.0 → 0.0`, so that welding does not split on the sign of zero.
 pub(super) fn canonical(v: Vec3) -> Vec3 {
@@ -22,7 +29,7 @@ pub(super) struct Welder {
     pub(super) mesh: Mesh,
     /// Source vertex → emitted vertex, `u32::MAX` while unused.
     remap: Vec<u32>,
-    table: HashMap<[u32; 9], u32>,
+    table: HashMap<[u32; 13], u32>,
     pub(super) welded: usize,
 }
 
@@ -32,10 +39,19 @@ impl Welder {
         source_vertices: usize,
         normals: bool,
         colors: bool,
+        uv: &SlotCoordinates,
     ) -> Self {
         let mut mesh = Mesh::new(material);
         mesh.normals = normals.then(Vec::new);
         mesh.colors = colors.then(Vec::new);
+        let slot = |s: &Option<(Arc<Texture>, Vec<Vec2>)>| {
+            s.as_ref().map(|(texture, _)| MeshTexture {
+                texture: texture.clone(),
+                uv: Vec::new(),
+            })
+        };
+        mesh.base_texture = slot(&uv[0]);
+        mesh.emissive_texture = slot(&uv[1]);
         Self {
             mesh,
             remap: vec![u32::MAX; source_vertices],
@@ -50,16 +66,26 @@ impl Welder {
         p: &[Vec3],
         n: Option<&[Vec3]>,
         c: Option<&[Rgb]>,
+        uv: &SlotCoordinates,
     ) -> u32 {
         if self.remap[i] != u32::MAX {
             return self.remap[i];
         }
         let normal = n.map_or(Vec3::ZERO, |n| n[i]);
         let color = c.map_or(Vec3::ZERO, |c| c[i]);
-        let mut key = [0u32; 9];
+        let coords = [0, 1].map(|k| {
+            uv[k]
+                .as_ref()
+                .map_or(Vec2::ZERO, |(_, c)| c[i] + Vec2::ZERO)
+        });
+        let mut key = [0u32; 13];
         key[..3].copy_from_slice(&bits(p[i]));
         key[3..6].copy_from_slice(&bits(normal));
-        key[6..].copy_from_slice(&bits(color));
+        key[6..9].copy_from_slice(&bits(color));
+        for (k, c) in coords.iter().enumerate() {
+            key[9 + 2 * k] = c.x.to_bits();
+            key[10 + 2 * k] = c.y.to_bits();
+        }
         let index = match self.table.entry(key) {
             Entry::Occupied(e) => {
                 self.welded += 1;
@@ -72,6 +98,12 @@ impl Welder {
                 }
                 if let Some(colors) = &mut self.mesh.colors {
                     colors.push(color);
+                }
+                let slots = [&mut self.mesh.base_texture, &mut self.mesh.emissive_texture];
+                for (slot, c) in slots.into_iter().zip(coords) {
+                    if let Some(t) = slot {
+                        t.uv.push(c);
+                    }
                 }
                 *e.insert(index)
             }

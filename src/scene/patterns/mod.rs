@@ -16,6 +16,7 @@
 //! order that `ScreenScene` keeps.)
 
 pub mod bench;
+pub mod checker;
 pub mod crease;
 pub mod crow;
 pub mod cube;
@@ -167,6 +168,13 @@ static PATTERNS: &[Pattern] = &[
         summary: "a large rectangle whose horizontal top edge rises 1/16 px per unit of t",
         default_size: (64, 64),
         build: edges::horizontal_edge,
+    },
+    Pattern {
+        name: "checker-horizon",
+        summary: "a checkerboard-textured plane receding to the horizon in perspective: \
+                  texture minification, a point lookup aliases into moiré; t walks forward",
+        default_size: (256, 128),
+        build: checker::checker_horizon,
     },
     Pattern {
         name: "mesh-field",
