@@ -642,6 +642,7 @@ fn uv_split_sphere_soup_tags_only_its_silhouette() {
         small_area: 0.0,
         thin_width: 0.0,
         intersections: false,
+        crease: f64::INFINITY,
     };
     let tags = Tags::build(&screen, &adjacency, 0.5, &only_adjacency);
     let front: std::collections::HashSet<u32> = screen.polygons.iter().map(|p| p.source).collect();

@@ -256,14 +256,16 @@ fn options() -> impl Strategy<Value = (f64, TagOptions)> {
         0.0f64..4.0,
         0.0f64..2.0,
         prop::bool::weighted(0.8),
+        prop::sample::select(vec![f64::INFINITY, 0.0, 0.01]),
     )
-        .prop_map(|(r, small_area, thin_width, intersections)| {
+        .prop_map(|(r, small_area, thin_width, intersections, crease)| {
             (
                 r,
                 TagOptions {
                     small_area,
                     thin_width,
                     intersections,
+                    crease,
                 },
             )
         })

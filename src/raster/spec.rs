@@ -34,6 +34,8 @@ pub const MASK_BITS_RANGE: RangeInclusive<u32> = 4..=4096;
 pub const SMALL_AREA_RANGE: RangeInclusive<f64> = 0.0..=65536.0;
 /// The thin-polygon width threshold `records/thin=W`, px.
 pub const THIN_WIDTH_RANGE: RangeInclusive<f64> = 0.0..=256.0;
+/// The gradient-crease threshold `records/crease=G`, colour per pixel (`inf`: none).
+pub const CREASE_RANGE: RangeInclusive<f64> = 0.0..=f64::INFINITY;
 /// Pieces per record of the geometric resolve, `records/budget=P`.
 pub const BUDGET_RANGE: RangeInclusive<u32> = 1..=65536;
 /// The reference supersampler's samples per pixel per replica, `reference/samples=S`.
@@ -161,6 +163,7 @@ impl Method {
                 coverage("records", o.coverage)?;
                 within("records", "small", o.tags.small_area, &SMALL_AREA_RANGE)?;
                 within("records", "thin", o.tags.thin_width, &THIN_WIDTH_RANGE)?;
+                within("records", "crease", o.tags.crease, &CREASE_RANGE)?;
                 within("records", "budget", o.budget, &BUDGET_RANGE)
             }
             Method::Priority(o) => coverage("priority", o.coverage),
@@ -279,6 +282,7 @@ fn parse(spec: &str) -> Result<Method, SpecError> {
                     Some("intersections") => {
                         o.tags.intersections = parse_switch(spec, "intersections", v)?
                     }
+                    Some("crease") => o.tags.crease = parse_value(spec, "crease", v)?,
                     Some("resolve") => o.resolve = parse_value(spec, "resolve", v)?,
                     Some("budget") => o.budget = parse_value(spec, "budget", v)?,
                     _ => return Err(unknown(k, v)),
@@ -326,7 +330,7 @@ impl Method {
             Method::Supersample(o) => format!("supersample/{}/weights={}", o.pattern, o.weights),
             Method::Scanline(o) => format!("scanline/{}", o.subscanlines),
             Method::Records(o) => format!(
-                "records/k={}/mask={}/depth={}/coverage={}/tagging={}/settle={}/small={}/thin={}/intersections={}/resolve={}/budget={}",
+                "records/k={}/mask={}/depth={}/coverage={}/tagging={}/settle={}/small={}/thin={}/intersections={}/crease={}/resolve={}/budget={}",
                 o.k,
                 o.mask_bits,
                 o.depth,
@@ -336,6 +340,7 @@ impl Method {
                 o.tags.small_area,
                 o.tags.thin_width,
                 switch(o.tags.intersections),
+                o.tags.crease,
                 o.resolve,
                 o.budget
             ),
@@ -373,6 +378,7 @@ mod tests {
             "records/settle=off",
             "records/resolve=masks",
             "records/resolve=geometry/budget=16",
+            "records/crease=0.001",
             "priority",
             "priority/adjacency",
         ] {
@@ -412,6 +418,8 @@ mod tests {
             ("records/small=1e300", "small = 1e300"),
             ("records/thin=NaN", "thin = NaN"),
             ("records/thin=inf", "thin = inf"),
+            ("records/crease=NaN", "crease = NaN"),
+            ("records/crease=-1", "crease = -1"),
             ("records/budget=0", "budget = 0"),
             ("reference/samples=0", "samples = 0"),
             ("reference/samples=4294967295", "samples = 4294967295"),

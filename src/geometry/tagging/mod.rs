@@ -6,7 +6,9 @@
 //! because meshes split vertices there — creases and colour boundaries), when its neighbour
 //! faces the other way (a silhouette of a double-sided surface), or when its polygon is small
 //! or thin (Crow's rounded cube seen from afar). Untagged edges join two front-facing polygons
-//! of one smooth surface; they are point-sampled with the watertight fill rule.
+//! of one smooth surface; they are point-sampled with the watertight fill rule. On request
+//! ([`TagOptions::crease`]) an edge whose two polygons' colour gradients differ is tagged too:
+//! the centre sample of a footprint that spans both misses the kink in the colour.
 //!
 //! One discontinuity is not an edge of any polygon: the line where two interpenetrating
 //! polygons cross. Tagging finds those lines too ([`intersections`]) and tags the pixels along
@@ -40,12 +42,29 @@ use glam::DVec2;
 use rayon::prelude::*;
 
 use super::adjacency::Adjacency;
-use super::{ScreenPolygon, ScreenScene};
+use super::{ColorPlane, ScreenPolygon, ScreenScene};
 
 pub use marking::{mark_segment, segment_footprint_pixels};
 pub use shapes::{PolygonShapes, min_width};
 
-/// Thresholds for tagging small and thin polygons.
+/// How far apart two colour planes' gradients are: the largest over the channels of the
+/// length of the difference (colour per pixel).
+fn gradient_jump(a: &ColorPlane, b: &ColorPlane) -> f64 {
+    [(&a.r, &b.r), (&a.g, &b.g), (&a.b, &b.b)]
+        .into_iter()
+        .map(|(p, q)| (p.a - q.a).hypot(p.b - q.b))
+        .fold(0.0, f64::max)
+}
+
+/// Whether the edge between `p` and its front-facing neighbour `q` is a gradient crease
+/// under the threshold `crease` ([`TagOptions::crease`]).
+fn is_crease(scene: &ScreenScene, p: usize, q: u32, crease: f64) -> bool {
+    crease < f64::INFINITY
+        && gradient_jump(&scene.polygons[p].color, &scene.polygons[q as usize].color) > crease
+}
+
+/// What tagging tags beside open edges and silhouettes: small and thin polygons,
+/// interpenetrations, gradient creases.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TagOptions {
     /// A polygon of area below this many square pixels has every edge tagged. Default 1.0.
@@ -55,6 +74,11 @@ pub struct TagOptions {
     pub thin_width: f64,
     /// Tag the pixels along lines where two polygons' depths cross. Default true.
     pub intersections: bool,
+    /// An edge between two polygons of one smooth surface is tagged when their colour planes'
+    /// gradients differ by more than this (colour per pixel, the largest over the channels):
+    /// a point sample whose footprint spans both is off by about that jump times the
+    /// footprint's reach. Default infinity (never).
+    pub crease: f64,
 }
 
 impl TagOptions {
@@ -63,6 +87,7 @@ impl TagOptions {
         small_area: 1.0,
         thin_width: 1.0,
         intersections: true,
+        crease: f64::INFINITY,
     };
 }
 
@@ -248,7 +273,11 @@ fn tag_edges(
             (0..neighbours.len()).for_each(&mut tag);
             continue;
         }
-        let open = |q: u32| q == super::adjacency::NO_NEIGHBOUR || facing[q as usize] != facing[p];
+        let open = |q: u32| {
+            q == super::adjacency::NO_NEIGHBOUR
+                || facing[q as usize] != facing[p]
+                || is_crease(scene, p, q, shapes.crease)
+        };
         // A triangle's three edges unrolled.
         if let &[q0, q1, q2] = neighbours {
             for (e, q) in [q0, q1, q2].into_iter().enumerate() {
@@ -304,6 +333,35 @@ mod tests {
         let tags = Tags::build(&s, &adj, 0.5, &TagOptions::DEFAULT);
         assert_eq!(tags.small_polygons, 1);
         assert_eq!(tags.tagged_pixels(), 1);
+    }
+
+    #[test]
+    fn gradient_creases_are_tagged_on_request() {
+        // A square split along its diagonal, one corner lit: the two triangles' colour ramps
+        // run across each other (gradients (0, 1/28) and (1/28, 0)), a jump of √2/28 ≈ 0.0505.
+        let mut s = ScreenScene::new(32, 32, Vec3::ZERO);
+        let corners = [(2.0, 2.0), (30.0, 2.0), (30.0, 30.0), (2.0, 30.0)].map(DVec2::from);
+        let colors = [Vec3::ZERO, Vec3::ZERO, Vec3::ONE, Vec3::ZERO];
+        s.push_indexed(&corners, &[0.5; 4], &colors, &[[0, 1, 2], [0, 2, 3]])
+            .unwrap();
+        let jump = gradient_jump(&s.polygons[0].color, &s.polygons[1].color);
+        assert!((jump - 2f64.sqrt() / 28.0).abs() < 1e-12, "{jump}");
+        let adj = Adjacency::build(&s);
+        let with = |crease: f64| {
+            let options = TagOptions {
+                crease,
+                ..TagOptions::DEFAULT
+            };
+            let tags = Tags::build(&s, &adj, 0.5, &options);
+            assert_eq!(tags, Tags::build_naive(&s, &adj, 0.5, &options));
+            tags
+        };
+        let (off, below, above) = (with(f64::INFINITY), with(0.1), with(0.01));
+        assert_eq!((off.tagged_edges, below.tagged_edges), (4, 4));
+        // The diagonal is one edge of each triangle.
+        assert_eq!(above.tagged_edges, 6);
+        let centre = 16 * 32 + 16;
+        assert!(!off.pixels[centre] && !below.pixels[centre] && above.pixels[centre]);
     }
 
     #[test]

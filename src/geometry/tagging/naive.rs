@@ -9,7 +9,7 @@ use glam::DVec2;
 use super::intersections::crossing;
 use super::marking::mark_segment;
 use super::shapes::{TILE, min_width};
-use super::{TagOptions, Tags};
+use super::{TagOptions, Tags, gradient_jump};
 use crate::geometry::adjacency::{Adjacency, edge_offsets};
 use crate::geometry::{ScreenPolygon, ScreenScene};
 
@@ -38,7 +38,12 @@ impl Tags {
                 let tagged = small
                     || match adjacency.neighbour(poly.id, e) {
                         None => true,
-                        Some(q) => scene.polygons[q as usize].facing != poly.facing,
+                        Some(q) => {
+                            let other = &scene.polygons[q as usize];
+                            other.facing != poly.facing
+                                || (options.crease < f64::INFINITY
+                                    && gradient_jump(&poly.color, &other.color) > options.crease)
+                        }
                     };
                 if tagged {
                     edge_tags.set(offsets[p] as usize + e, true);

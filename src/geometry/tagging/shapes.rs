@@ -166,6 +166,8 @@ pub struct PolygonShapes {
     /// Polygons whose geometry an earlier one has ([`same_geometry`]), which the
     /// interpenetration search skips (zero when it does not run).
     pub duplicates: usize,
+    /// The gradient-crease threshold of the options ([`TagOptions::crease`]).
+    pub(super) crease: f64,
 }
 
 /// Polygons whose boxes span more tiles than this are searched by depth over the whole
@@ -356,6 +358,7 @@ impl PolygonShapes {
             facing,
             bins,
             duplicates: duplicate_count,
+            crease: options.crease,
         }
     }
 
