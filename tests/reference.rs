@@ -10,6 +10,7 @@ use prefilter::raster::Method;
 use prefilter::raster::reference::{
     NotLayered, PixelPath, Reason, ReferenceImage, ReferenceMode, ReferenceOptions, layer_order,
 };
+use prefilter::raster::ties::tie_order;
 
 fn v(x: f64, y: f64) -> DVec2 {
     DVec2::new(x, y)
@@ -417,6 +418,35 @@ fn cyclic() -> ScreenScene {
         Vec3::Z,
     );
     s
+}
+
+#[test]
+fn coplanar_polygons_are_layered_in_the_tie_order_in_either_input_order() {
+    // Two overlapping triangles at one depth, in different colours: the one first in the tie
+    // order is in front, whichever comes first in the scene, in both paths.
+    let a = [v(2.0, 2.0), v(14.0, 3.0), v(4.0, 14.0)];
+    let b = [v(3.0, 1.0), v(15.0, 12.0), v(1.0, 10.0)];
+    let scene = |first: &[DVec2], fc: Vec3, second: &[DVec2], sc: Vec3| {
+        let mut s = ScreenScene::new(17, 17, Vec3::ZERO);
+        s.push_flat(first, 0.5, fc).unwrap();
+        s.push_flat(second, 0.5, sc).unwrap();
+        s
+    };
+    let ab = scene(&a, Vec3::X, &b, Vec3::Y);
+    let ba = scene(&b, Vec3::Y, &a, Vec3::X);
+    let a_first = tie_order(&ab.polygons[0], &ab.polygons[1]).is_lt();
+    let front_of = |s: &ScreenScene| layer_order(s, Filter::Box, 6, 6).unwrap()[0];
+    assert_eq!(front_of(&ab), if a_first { 0 } else { 1 });
+    assert_eq!(front_of(&ba), if a_first { 1 } else { 0 });
+    let want = if a_first { Vec3::X } else { Vec3::Y };
+    for mode in ["reference/exact", "reference/supersampled"] {
+        let method: Method = mode.parse().unwrap();
+        for s in [&ab, &ba] {
+            let img = method.render(s, Filter::Box).unwrap().image;
+            let got = img.get(6, 6);
+            assert!((got - want).abs().max_element() < 1e-6, "{mode}: {got}");
+        }
+    }
 }
 
 #[test]

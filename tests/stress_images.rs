@@ -14,8 +14,8 @@
 //!   alone. The interpenetration search counts the copies as duplicates and searches the quad
 //!   once (its linear time is measured in `docs/performance.md`, not asserted).
 //!
-//! The ignored tests hold the records' tail and the reference's coplanar order to the same
-//! images; each says what it measures today.
+//! The ignored tests hold the records' tail to the same energy and images; each says what it
+//! measures today.
 
 use glam::{DVec2, Vec3};
 use prefilter::filter::Filter;
@@ -276,9 +276,6 @@ fn instanced_copies_of_their_own_colours_draw_as_the_copy_the_tie_policy_puts_in
 }
 
 #[test]
-#[ignore = "the reference's exact path puts the lowest index in front of coplanar polygons, \
-            not the tie order's first (2 copies: the whole quad, 3138 px, in copy 0's colour); \
-            run with --ignored"]
 fn the_reference_puts_the_copy_the_tie_policy_puts_in_front() {
     let few_scene = instanced_colours(50);
     let few = project_prepared(&few_scene, 96, 96, true);

@@ -12,10 +12,10 @@ use prefilter::imaging::LinearImage;
 use prefilter::raster::ties::tie_order;
 use prefilter::rng::SplitMix64;
 use proptest::prelude::*;
-use support::{permuted, render, screen};
+use support::{permuted, render, rmse, screen};
 
 /// Every method, with knobs that change how it decides visibility.
-const METHODS: [&str; 11] = [
+const METHODS: [&str; 13] = [
     "point",
     "supersample",
     "supersample/jittered:3",
@@ -27,6 +27,8 @@ const METHODS: [&str; 11] = [
     "records/resolve=masks",
     "records/k=2/depth=center",
     "records/tagging=off",
+    "reference",
+    "reference/mode=supersampled",
 ];
 
 fn bits(img: &LinearImage) -> Vec<[u32; 3]> {
@@ -94,6 +96,31 @@ fn each_pair_shows_the_triangle_first_in_the_tie_order() {
         );
     }
     assert!(firsts > 0 && firsts < scene.polygons.len() / 2, "{firsts}");
+}
+
+#[test]
+fn records_match_the_reference_on_coplanar_decals() {
+    // Both follow the tie order, so what is left between them is the records' rounding (of
+    // their exact resolve; the masks approximate coverage and are held to their ceilings).
+    let scene = screen("coplanar-decals", 128, 80);
+    for filter in [Filter::Box, Filter::Tent2, Filter::Mitchell] {
+        let reference = render("reference", &scene, filter);
+        let img = render("records", &scene, filter);
+        let worst = img
+            .pixels
+            .iter()
+            .zip(&reference.pixels)
+            .map(|(a, b)| (*a - *b).abs().max_element())
+            .fold(0.0f32, f32::max);
+        println!(
+            "records {filter}: max {worst:.2e}, RMSE {:.2e}",
+            rmse(&img, &reference)
+        );
+        assert!(
+            worst <= 1e-6,
+            "records {filter}: {worst:.3e} off the reference"
+        );
+    }
 }
 
 /// A small scene of triangles on a few depths and colours, so that many overlap at equal

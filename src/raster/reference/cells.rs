@@ -16,8 +16,8 @@ use crate::geometry::clip::{self, HalfPlane};
 const RECTANGLE_TOLERANCE: f64 = 1e-13;
 
 impl Prepared<'_> {
-    /// The exact pixel value of the footprint centred at `center`, which `clipped` (ascending
-    /// ids) reach, or why it has none: not layered, or the visible region outgrew the piece
+    /// The exact pixel value of the footprint centred at `center`, which `clipped` reach, or
+    /// why it has none: not layered, or the visible region outgrew the piece
     /// limit.
     ///
     /// Front to back, the footprint's part not yet covered is kept as disjoint convex pieces;
@@ -31,7 +31,12 @@ impl Prepared<'_> {
         let limit = self.options.max_pieces as usize;
         let ranges: Vec<(f64, f64)> = clipped.iter().map(|c| self.depth_range(c)).collect();
         let mut by_depth: Vec<usize> = (0..clipped.len()).collect();
-        by_depth.sort_by(|&a, &b| ranges[a].0.total_cmp(&ranges[b].0).then(a.cmp(&b)));
+        by_depth.sort_by(|&a, &b| {
+            ranges[a]
+                .0
+                .total_cmp(&ranges[b].0)
+                .then_with(|| self.tie(clipped[a].index, clipped[b].index))
+        });
         let r = self.radius;
         let mut uncovered = vec![clip::rect(
             center.x - r,
@@ -55,8 +60,8 @@ impl Prepared<'_> {
             cluster.extend_from_slice(&by_depth[at..end]);
             at = end;
             if cluster.len() > 1 {
-                // Ascending ids, as the pairwise order's ties want them.
-                cluster.sort_unstable();
+                // The tie order, as the pairwise order's ties want it.
+                cluster.sort_by(|&a, &b| self.tie(clipped[a].index, clipped[b].index));
                 let members: Vec<&Clipped> = cluster.iter().map(|&k| &clipped[k]).collect();
                 let order = self.layer(&members).map_err(|n| Reason::from(&n))?;
                 let ordered: Vec<usize> = order.iter().map(|&i| cluster[i]).collect();

@@ -1,6 +1,7 @@
 //! The exact path's depth order: the polygons that reach a footprint, clipped to it; each
-//! overlapping pair ordered by its depth planes over their common part; the order graph sorted
-//! topologically (Kahn, smallest id first among the ready ones).
+//! overlapping pair ordered by its depth planes over their common part (equal depth: the first
+//! in the tie order in front); the order graph sorted topologically (Kahn, the first in the
+//! tie order first among the ready ones).
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -36,10 +37,12 @@ pub fn layer_order(
         .filter(|&k| prepared.valid[k as usize])
         .collect();
     let clipped = prepared.clip_candidates(&all, center);
-    let order = prepared.layer(&clipped.iter().collect::<Vec<_>>())?;
+    let mut members: Vec<&Clipped> = clipped.iter().collect();
+    members.sort_by(|a, b| prepared.tie(a.index, b.index));
+    let order = prepared.layer(&members)?;
     Ok(order
         .iter()
-        .map(|&k| prepared.scene.polygons[clipped[k].index].id)
+        .map(|&k| prepared.scene.polygons[members[k].index].id)
         .collect())
 }
 
@@ -96,9 +99,11 @@ impl Prepared<'_> {
             })
     }
 
-    /// Orders the clipped polygons (in ascending id order) front to back, as indices into
-    /// `clipped`, or says why they cannot be: every pair whose clipped parts overlap is
-    /// ordered by its depth planes over the overlap, and the order graph sorted.
+    /// Orders the clipped polygons (in the tie order, [`Prepared::tie`]) front to back, as
+    /// indices into `clipped`, or says why they cannot be: every pair whose clipped parts
+    /// overlap is ordered by its depth planes over the overlap (equal depth: the first in
+    /// `clipped` in front), and the order graph sorted (the first in `clipped` first among the
+    /// ready ones).
     pub(super) fn layer(&self, clipped: &[&Clipped]) -> Result<Vec<usize>, NotLayered> {
         let n = clipped.len();
         let polys = &self.scene.polygons;
@@ -121,7 +126,7 @@ impl Prepared<'_> {
                         let d = pa.depth.at(p.x, p.y) - pb.depth.at(p.x, p.y);
                         (acc.0.min(d), acc.1.max(d))
                     });
-                // Ids ascend with the index, so on a tie `i` (smaller id) is in front.
+                // `clipped` is in the tie order, so on a tie `i` (before `j`) is in front.
                 let i_in_front = if hi <= DEPTH_EPSILON && lo >= -DEPTH_EPSILON {
                     true
                 } else if lo >= -DEPTH_EPSILON {
@@ -129,7 +134,8 @@ impl Prepared<'_> {
                 } else if hi <= DEPTH_EPSILON {
                     true
                 } else {
-                    return Err(NotLayered::Interpenetrating { a: pa.id, b: pb.id });
+                    let (a, b) = (pa.id.min(pb.id), pa.id.max(pb.id));
+                    return Err(NotLayered::Interpenetrating { a, b });
                 };
                 let (front, back) = if i_in_front { (i, j) } else { (j, i) };
                 behind[front].push(back);
@@ -149,10 +155,11 @@ impl Prepared<'_> {
             }
         }
         if order.len() < n {
-            let polygons = (0..n)
+            let mut polygons: Vec<_> = (0..n)
                 .filter(|&k| indegree[k] > 0)
                 .map(|k| polys[clipped[k].index].id)
                 .collect();
+            polygons.sort_unstable();
             return Err(NotLayered::Cyclic { polygons });
         }
         Ok(order)

@@ -13,10 +13,10 @@
 //!   next; within a cluster each pair whose clipped parts overlap (a separating axis test
 //!   first, then a non-empty [`clip::intersect`]) is ordered by its depth planes over the
 //!   intersection: the difference of two planes is affine, so its sign at the intersection's
-//!   vertices decides (within [`DEPTH_EPSILON`]; equal everywhere → the smaller polygon id is
-//!   in front; a sign change → the two interpenetrate here), and the order graph is sorted
-//!   topologically (Kahn, smallest id first among the ready ones, so the order is
-//!   deterministic). The pixel is *layered* when no pair interpenetrates and no graph has a
+//!   vertices decides (within [`DEPTH_EPSILON`]; equal everywhere → the one first in the tie
+//!   order of [`ties`](super::ties) is in front; a sign change → the two interpenetrate here),
+//!   and the order graph is sorted topologically (Kahn, the first in the tie order first among
+//!   the ready ones, so the order, and every sum, is the same under any order of the polygons). The pixel is *layered* when no pair interpenetrates and no graph has a
 //!   cycle among the polygons that are reached. The part of the footprint not yet covered is
 //!   kept as disjoint convex pieces ([`clip::subtract`]); each polygon's visible region is its
 //!   clipped part within them, and once they are gone (the footprint covered) nothing behind
@@ -35,7 +35,8 @@
 //!   [`ReferenceOptions::max_pieces`]. The footprint is split into `g × g` strata with one
 //!   jittered sample each (own SplitMix64 generator, seeded from the option seed, the pixel
 //!   index and the replica, so results do not depend on the thread count); each sample takes
-//!   the nearest polygon by its depth plane at the sample (equal depth → smaller id) and is
+//!   the nearest polygon by its depth plane at the sample (equal depth → the first in the tie
+//!   order) and is
 //!   weighted by `h(dx) h(dy)`; the estimate is normalized by the sum of weights. `R`
 //!   independent replicas give the pixel value (their mean) and its standard error.
 //!
@@ -53,9 +54,12 @@ mod quadrature;
 mod sampler;
 mod types;
 
+use std::cmp::Ordering;
+
 use glam::{DVec2, DVec3, Vec3};
 use rayon::prelude::*;
 
+use super::ties::{tie_key, tie_order_keyed};
 use super::{RenderStats, Rendered, Renderer};
 use crate::filter::Filter;
 use crate::geometry::clip::{self, HalfPlane};
@@ -151,6 +155,8 @@ struct Prepared<'a> {
     area_epsilon: f64,
     /// Polygons that satisfy the invariants.
     valid: Vec<bool>,
+    /// Each polygon's [`tie_key`].
+    tie_keys: Vec<u64>,
     /// Inner half-planes of each valid polygon (for the sampler).
     planes: Vec<Vec<HalfPlane>>,
     bounds: Vec<(DVec2, DVec2)>,
@@ -166,6 +172,7 @@ impl<'a> Prepared<'a> {
     fn new(scene: &'a ScreenScene, filter: Filter, options: &ReferenceOptions) -> Self {
         let radius = filter.radius();
         let valid: Vec<bool> = scene.polygons.iter().map(is_valid).collect();
+        let tie_keys = scene.polygons.iter().map(tie_key).collect();
         let planes = scene
             .polygons
             .iter()
@@ -220,6 +227,7 @@ impl<'a> Prepared<'a> {
             radius,
             area_epsilon: AREA_EPSILON_FRACTION * (2.0 * radius) * (2.0 * radius),
             valid,
+            tie_keys,
             planes,
             bounds,
             tiles_x,
@@ -236,7 +244,14 @@ impl<'a> Prepared<'a> {
             .iter()
             .map(|p| p.capacity() * std::mem::size_of::<HalfPlane>() + 24)
             .sum();
-        bins + planes + self.bounds.len() * 32 + self.valid.len()
+        bins + planes + self.bounds.len() * 32 + self.valid.len() + self.tie_keys.len() * 8
+    }
+
+    /// The tie order of polygons `a` and `b` (indices), [`Ordering::Less`] when `a` is in
+    /// front at equal depth; identical polygons by index, which changes no value.
+    fn tie(&self, a: usize, b: usize) -> Ordering {
+        let polys = &self.scene.polygons;
+        tie_order_keyed(self.tie_keys[a], &polys[a], self.tie_keys[b], &polys[b]).then(a.cmp(&b))
     }
 
     fn row(&self, y: u32) -> RowOut {

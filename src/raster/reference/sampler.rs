@@ -1,5 +1,6 @@
 //! The supersampled path: `g × g` jittered strata per replica over the footprint, each
-//! sample taking the nearest polygon by its depth plane (equal depth: the smaller id), weighted
+//! sample taking the nearest polygon by its depth plane (equal depth: the first in the tie
+//! order), weighted
 //! by the kernel; `R` independent replicas give the value and its standard error. The
 //! candidates come in the order of their nearest depth over the footprint, so a sample stops
 //! looking once the rest all lie behind what it found.
@@ -90,11 +91,16 @@ impl Prepared<'_> {
                 }
             })
             .collect();
-        out.sort_by(|a, b| a.nearest.total_cmp(&b.nearest).then(a.index.cmp(&b.index)));
+        out.sort_by(|a, b| {
+            a.nearest
+                .total_cmp(&b.nearest)
+                .then_with(|| self.tie(a.index, b.index))
+        });
         out
     }
 
-    /// Colour of the nearest candidate containing `p` (equal depth: smaller id). The
+    /// Colour of the nearest candidate containing `p` (equal depth: the first in the tie
+    /// order). The
     /// candidates are in order of their nearest depth ([`Prepared::candidates`]): the first
     /// whose nearest depth lies beyond the best found (by more than its rounding) ends the
     /// search, and so does every one after it.
@@ -109,7 +115,7 @@ impl Prepared<'_> {
                 continue;
             }
             let z = self.scene.polygons[k].depth.at(p.x, p.y);
-            if best.is_none_or(|(bz, bk)| z < bz || (z == bz && k < bk)) {
+            if best.is_none_or(|(bz, bk)| z < bz || (z == bz && self.tie(k, bk).is_lt())) {
                 best = Some((z, k));
             }
         }

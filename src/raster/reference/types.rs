@@ -130,7 +130,8 @@ impl Default for ReferenceOptions {
 /// Why a pixel is not layered.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum NotLayered {
-    /// The depth planes of `a` and `b` cross inside their common part of the footprint.
+    /// The depth planes of `a` and `b` (`a < b`) cross inside their common part of the
+    /// footprint.
     Interpenetrating { a: PolygonId, b: PolygonId },
     /// The front-to-back graph has a cycle among (or behind) these polygons, ascending ids.
     Cyclic { polygons: Vec<PolygonId> },
