@@ -506,6 +506,7 @@ fn lit_scene(mesh: Mesh, double_sided: bool, eye: Vec3, size: u32) -> Scene {
             lit: true,
             double_sided,
             emissive: Vec3::ZERO,
+            alpha: prefilter::scene::Alpha::OPAQUE,
         }],
         camera: Camera::look_at(eye, Vec3::ZERO, 0.7, 0.5, Some(50.0)),
         lighting: Lighting {

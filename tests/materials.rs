@@ -8,6 +8,9 @@
 //! - Textures: base-colour and emissive PNG/JPEG images in a buffer view, a data URI or a
 //!   file, decoded from sRGB; sampler wrap modes; `TEXCOORD_n` and `KHR_texture_transform`;
 //!   broken fields refused by name; KTX2 a counted fallback unless required.
+//! - Alpha: `alphaMode` and `alphaCutoff` with the factor's and `COLOR_0`'s alpha; `MASK` cut
+//!   exactly at its contour (a real, filtered edge), `BLEND` carried as the polygons' opacity
+//!   and drawn opaque, counted, by the methods that do not composite it.
 
 use glam::Vec3;
 use prefilter::filter::Filter;
@@ -541,4 +544,177 @@ fn summed_area_tables_keep_a_receding_checkerboard_five_times_nearer_the_referen
             assert!(se < 0.2 * sat, "standard error {se} vs sat {sat}");
         }
     }
+}
+
+// ---------------------------------------------------------------------------------------
+// Alpha modes.
+// ---------------------------------------------------------------------------------------
+
+/// A quad covering pixels `x0..x1` × `0..H` like [`quad`], with `COLOR_0` white and the
+/// given alpha at its corners (left-bottom, right-bottom, right-top, left-top in world terms).
+fn alpha_quad(d: &mut Doc, x0: f32, x1: f32, material: usize, alpha: [f32; 4]) {
+    let (wx0, wx1) = (x0 - W as f32 / 2.0, x1 - W as f32 / 2.0);
+    let (y0, y1) = (-(H as f32) / 2.0, H as f32 / 2.0);
+    let p = d.vec3(&[
+        [wx0, y0, 0.0],
+        [wx1, y0, 0.0],
+        [wx1, y1, 0.0],
+        [wx0, y1, 0.0],
+    ]);
+    let bytes: Vec<u8> = alpha
+        .iter()
+        .flat_map(|&a| [1.0, 1.0, 1.0, a])
+        .flat_map(f32::to_le_bytes)
+        .collect();
+    let view = d.view(&bytes, None);
+    let c = d.accessor(Some(view), common::FLOAT, "VEC4", 4);
+    let i = d.indices(&[0, 1, 2, 0, 2, 3], common::UNSIGNED_SHORT);
+    d.mesh_node(
+        json!([{"attributes": {"POSITION": p, "COLOR_0": c}, "indices": i,
+                "material": material}]),
+        json!({}),
+    );
+}
+
+fn unlit(color: [f32; 4], extra: Value) -> Value {
+    let mut m = json!({"pbrMetallicRoughness": {"baseColorFactor": color},
+                       "extensions": {"KHR_materials_unlit": {}}});
+    for (k, v) in extra.as_object().into_iter().flatten() {
+        m[k] = v.clone();
+    }
+    m
+}
+
+/// Four quads: opaque with a factor alpha of 0.3 (ignored), masked below its cutoff
+/// (dropped), masked at its cutoff (kept), blended at 0.25.
+fn alpha_modes_doc() -> Doc {
+    let mut d = pixel_doc();
+    d.json["materials"] = json!([
+        unlit([1.0, 0.0, 0.0, 0.3], json!({})),
+        unlit(
+            [0.0, 1.0, 0.0, 0.3],
+            json!({"alphaMode": "MASK", "alphaCutoff": 0.4})
+        ),
+        unlit([0.0, 0.0, 1.0, 0.5], json!({"alphaMode": "MASK"})),
+        unlit([1.0, 1.0, 1.0, 0.25], json!({"alphaMode": "BLEND"})),
+    ]);
+    d.json["extensionsUsed"] = json!(["KHR_materials_unlit"]);
+    for k in 0..4 {
+        quad(&mut d, 8.0 * k as f32, 8.0 * (k + 1) as f32, k);
+    }
+    d
+}
+
+#[test]
+fn alpha_modes_keep_drop_or_blend_whole_surfaces_of_constant_alpha() {
+    use prefilter::scene::{Alpha, AlphaMode};
+    let dir = TempDir::new("materials", "alpha-modes");
+    let loaded = write_and_load(&dir, "modes.glb", &alpha_modes_doc()).unwrap();
+    let m = &loaded.scene.materials;
+    let alpha = |factor, mode| Alpha { factor, mode };
+    assert_eq!(m[0].alpha, alpha(0.3, AlphaMode::Opaque));
+    assert_eq!(m[1].alpha, alpha(0.3, AlphaMode::Mask { cutoff: 0.4 }));
+    assert_eq!(m[2].alpha, alpha(0.5, AlphaMode::Mask { cutoff: 0.5 }));
+    assert_eq!(m[3].alpha, alpha(0.25, AlphaMode::Blend));
+    assert_eq!(loaded.stats.alpha_mask.polygons_dropped, 2);
+    assert_eq!(loaded.stats.alpha_mask.polygons_cut, 0);
+    let screen = project(&loaded.scene, W, H);
+    let alphas: Vec<f32> = screen.polygons.iter().map(|p| p.alpha).collect();
+    assert_eq!(alphas, [1.0, 1.0, 1.0, 1.0, 0.25, 0.25]);
+    let rendered = Method::Point.render(&screen, Filter::Box).unwrap();
+    for (x, want) in [
+        (4, Vec3::X),
+        (12, Vec3::splat(0.5)),
+        (20, Vec3::Z),
+        (28, Vec3::ONE),
+    ] {
+        assert_eq!(rendered.image.get(x, 8), want, "pixel ({x}, 8)");
+    }
+    // Drawn opaque, and said so.
+    assert_eq!(rendered.stats.transparent_as_opaque, 2);
+    assert!(
+        rendered
+            .stats
+            .notes
+            .iter()
+            .any(|n| n.contains("2 transparent polygons drawn opaque")),
+        "{:?}",
+        rendered.stats.notes
+    );
+}
+
+/// A white quad over the whole image whose `COLOR_0` alpha runs from 0 at the left to 1 at
+/// the right, masked at `cutoff`: the surface is the part right of `x = 32·cutoff`, and the
+/// cut is an edge of the two triangles (sharing the cut vertex on their diagonal).
+#[test]
+fn a_mask_of_vertex_alpha_is_cut_at_its_contour_and_filtered_like_a_polygon_edge() {
+    let dir = TempDir::new("materials", "alpha-contour");
+    let mut d = pixel_doc();
+    // The contour at x = 16.25 px.
+    let cutoff = 16.25 / 32.0;
+    d.json["materials"] = json!([unlit(
+        [1.0, 1.0, 1.0, 1.0],
+        json!({"alphaMode": "MASK", "alphaCutoff": cutoff})
+    )]);
+    d.json["extensionsUsed"] = json!(["KHR_materials_unlit"]);
+    alpha_quad(&mut d, 0.0, 32.0, 0, [0.0, 1.0, 1.0, 0.0]);
+    let loaded = write_and_load(&dir, "contour.glb", &d).unwrap();
+    assert_eq!(loaded.stats.alpha_mask.polygons_cut, 2);
+    let screen = project(&loaded.scene, W, H);
+    let reference = Method::Reference(ReferenceOptions::DEFAULT);
+    let records = Method::Records(RecordsOptions::default());
+    let box_ref = reference.render(&screen, Filter::Box).unwrap().image;
+    // Background 0.5 left of the cut, white right of it, ¾ covered at pixel 16.
+    for (x, want) in [(15, 0.5), (16, 0.75 + 0.25 * 0.5), (17, 1.0), (30, 1.0)] {
+        for y in [0, 7, 15] {
+            let got = box_ref.get(x, y);
+            assert!(
+                (got - Vec3::splat(want)).abs().max_element() < 1e-6,
+                "reference pixel ({x}, {y}) is {got}, not {want}"
+            );
+        }
+    }
+    // The cut edge has no neighbour, so records tags and filters it: it matches the
+    // reference to f32 rounding for every filter; point sampling shows the jag.
+    for filter in [Filter::Box, Filter::Tent2, Filter::Mitchell] {
+        let truth = reference.render(&screen, filter).unwrap().image;
+        let got = records.render(&screen, filter).unwrap().image;
+        let e = errors(&got, &truth).unwrap();
+        println!(
+            "MASK contour, records vs reference, {filter}: RMSE {:.2e}, max {:.2e}",
+            e.rmse, e.max_abs
+        );
+        assert!(e.max_abs < 1e-6, "{filter}: {e:?}");
+    }
+    let point = Method::Point.render(&screen, Filter::Box).unwrap().image;
+    assert!(errors(&point, &box_ref).unwrap().max_abs > 0.1);
+}
+
+#[test]
+fn broken_alpha_fields_are_refused_by_name() {
+    let dir = TempDir::new("materials", "alpha-broken");
+    for (pointer, value, says) in [
+        (
+            "/materials/1/alphaCutoff",
+            json!(-0.5),
+            "alphaCutoff is -0.5",
+        ),
+        ("/materials/1/alphaMode", json!("SEMI"), "alphaMode"),
+        (
+            "/materials/3/pbrMetallicRoughness/baseColorFactor",
+            json!([1.0, 1.0, 1.0, 1.2]),
+            "baseColorFactor[3] is 1.2",
+        ),
+    ] {
+        let mut d = alpha_modes_doc();
+        d.set(pointer, value);
+        let err = load_error(&dir, &d);
+        assert!(err.contains(says), "{pointer}: {err}");
+    }
+    // A vertex alpha outside [0, 1] on a material that uses it.
+    let mut d = pixel_doc();
+    d.json["materials"] = json!([unlit([1.0; 4], json!({"alphaMode": "BLEND"}))]);
+    alpha_quad(&mut d, 0.0, 32.0, 0, [0.0, 1.5, 1.0, 0.0]);
+    let err = load_error(&dir, &d);
+    assert!(err.contains("COLOR_0 alpha of vertex 1 is 1.5"), "{err}");
 }

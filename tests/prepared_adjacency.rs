@@ -243,6 +243,7 @@ fn build(w: &World, t: f32) -> Scene {
         lit: w.lit,
         double_sided: w.double_sided,
         emissive: Vec3::ZERO,
+        alpha: prefilter::scene::Alpha::OPAQUE,
     };
     let mut meshes = vec![mesh.clone()];
     if w.twin {

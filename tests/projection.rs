@@ -549,6 +549,7 @@ fn lit(base: Vec3) -> Material {
         lit: true,
         double_sided: false,
         emissive: Vec3::ZERO,
+        alpha: prefilter::scene::Alpha::OPAQUE,
     }
 }
 

@@ -93,6 +93,7 @@ fn push(scene: &mut ScreenScene, mut vertices: Vec<ScreenVertex>, facing: Facing
         color: ColorPlane::constant(vertices[0].color),
         vertices,
         textures: None,
+        alpha: 1.0,
     });
 }
 

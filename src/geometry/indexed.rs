@@ -129,6 +129,7 @@ impl ScreenScene {
                 },
                 vertices,
                 textures: None,
+                alpha: 1.0,
             });
             ids.push(id);
         }

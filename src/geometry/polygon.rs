@@ -195,6 +195,10 @@ pub struct ScreenPolygon {
     /// Textures, if the material has any; methods ask for the colour through
     /// [`ScreenPolygon::color_at`].
     pub textures: Option<Arc<SurfaceTextures>>,
+    /// Opacity in `[0, 1]`: 1 for opaque surfaces, the blended material's otherwise
+    /// ([`polygon_opacity`](crate::scene::alpha::polygon_opacity)). Methods that do not
+    /// composite transparency draw such polygons opaque and say so in their notes.
+    pub alpha: f32,
 }
 
 impl ScreenPolygon {
@@ -344,6 +348,7 @@ impl ScreenScene {
             },
             color: ColorPlane::constant(color),
             textures: None,
+            alpha: 1.0,
         });
         Some(id)
     }
@@ -361,6 +366,11 @@ impl ScreenScene {
     /// Whether any polygon is textured.
     pub fn is_textured(&self) -> bool {
         self.polygons.iter().any(|p| p.textures.is_some())
+    }
+
+    /// Polygons with an opacity below 1.
+    pub fn transparent_polygons(&self) -> usize {
+        self.polygons.iter().filter(|p| p.alpha < 1.0).count()
     }
 }
 

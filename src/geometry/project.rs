@@ -60,7 +60,8 @@
 //! 6. **Planes**: `depth` is [`Plane::fit`] over `(pos, z)` and `color` one fit per channel;
 //!    a textured mesh's polygons also get `u·q`, `v·q` and `q = 1/d` (1 orthographic) fitted
 //!    per texture ([`TextureMap`]), and carry the material's emission there instead of in
-//!    their vertex colours.
+//!    their vertex colours. The opacity is the material's
+//!    ([`polygon_opacity`]: 1 unless it blends).
 //!    Both are exact (to rounding) for triangles, for flat colours, and — depth — for any planar
 //!    polygon; for non-planar polygons and for Gouraud colours on polygons of more than three
 //!    vertices they are least-squares fits, so the plane may differ slightly from the vertex
@@ -90,6 +91,7 @@ use crate::geometry::clip::{is_convex, signed_area};
 use crate::geometry::{
     ColorPlane, Facing, Plane, ProjectionStats, ScreenPolygon, ScreenScene, ScreenVertex,
 };
+use crate::scene::alpha::polygon_opacity;
 use crate::scene::{Material, Mesh, MeshTexture, Projection, Scene};
 use crate::texture::TextureFilter;
 use crate::texture::surface::{SurfaceTextures, TextureMap};
@@ -766,6 +768,7 @@ impl Projector {
             depth,
             color,
             textures,
+            alpha: polygon_opacity(ctx.material, ctx.mesh, ctx.source as usize),
         });
     }
 

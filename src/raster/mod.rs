@@ -70,6 +70,9 @@ pub struct RenderStats {
     pub standard_error: Option<f64>,
     /// Free-form notes, e.g. which way the reference computed the image.
     pub notes: Vec<String>,
+    /// Transparent polygons (opacity below 1) the method drew opaque, because it does not
+    /// composite transparency (also said in `notes`).
+    pub transparent_as_opaque: u64,
 }
 
 /// Wall time of one phase of a render.
@@ -394,7 +397,22 @@ impl Method {
                  their colour planes alone"
             ));
         }
+        let transparent = scene.transparent_polygons();
+        if transparent > 0 && !self.composites_transparency() {
+            rendered.stats.transparent_as_opaque = transparent as u64;
+            rendered.stats.notes.push(format!(
+                "{} does not composite transparency: {transparent} transparent polygons drawn \
+                 opaque",
+                self.label()
+            ));
+        }
         Ok(rendered)
+    }
+
+    /// Whether the method composites polygons of opacity below 1 over what lies behind them;
+    /// the others draw them opaque, counted in [`RenderStats::transparent_as_opaque`].
+    pub fn composites_transparency(&self) -> bool {
+        false
     }
 
     /// [`Method::render`] with bands of `band_rows` pixel rows (at least 1) where the method

@@ -3,6 +3,7 @@
 //! A `Scene` comes from a built-in pattern ([`patterns`]) or a glTF file ([`gltf`]); the
 //! projection stage (`geometry::project`) turns it into the `ScreenScene` every method sees.
 
+pub mod alpha;
 pub mod gltf;
 pub mod patterns;
 pub mod source;
@@ -95,8 +96,10 @@ impl SceneBuilder {
         self
     }
 
-    /// The scene.
-    pub fn build(self) -> Scene {
+    /// The scene, its [`AlphaMode::Mask`] meshes cut to what they keep
+    /// ([`alpha::apply_masks`]).
+    pub fn build(mut self) -> Scene {
+        alpha::apply_masks(&mut self.scene);
         self.scene
     }
 }
@@ -113,6 +116,9 @@ pub struct Mesh {
     pub normals: Option<Vec<Vec3>>,
     /// Optional per-vertex linear colours, multiplied into the material's base colour.
     pub colors: Option<Vec<Rgb>>,
+    /// Optional per-vertex alpha (glTF `COLOR_0`'s fourth component), multiplied into the
+    /// material's [`Alpha::factor`]; used by [`AlphaMode::Mask`] and [`AlphaMode::Blend`].
+    pub alphas: Option<Vec<f32>>,
     /// Vertex indices of all polygons, concatenated.
     pub indices: Vec<u32>,
     /// Polygon `k` is `indices[offsets[k]..offsets[k + 1]]`; `offsets[0] = 0`.
@@ -200,6 +206,8 @@ pub struct Material {
     /// Linear RGB light the surface emits (glTF `emissiveFactor` times
     /// `KHR_materials_emissive_strength`), added after lighting, to unlit materials too.
     pub emissive: Rgb,
+    /// How the material's alpha is used ([`alpha`]).
+    pub alpha: Alpha,
 }
 
 impl Material {
@@ -210,8 +218,38 @@ impl Material {
             lit: false,
             double_sided: false,
             emissive: Rgb::ZERO,
+            alpha: Alpha::OPAQUE,
         }
     }
+}
+
+/// A material's alpha: the factor (glTF `baseColorFactor`'s fourth component) and the mode
+/// that says what it means.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Alpha {
+    /// In `[0, 1]`; multiplied by the vertex alpha ([`Mesh::alphas`]) where there is one.
+    pub factor: f32,
+    pub mode: AlphaMode,
+}
+
+impl Alpha {
+    /// Opaque, factor 1.
+    pub const OPAQUE: Alpha = Alpha {
+        factor: 1.0,
+        mode: AlphaMode::Opaque,
+    };
+}
+
+/// glTF's `alphaMode` (2.0 §3.9.4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AlphaMode {
+    /// Alpha is ignored: the surface is opaque.
+    Opaque,
+    /// The surface exists where its alpha is at least `cutoff` and nowhere else; the cut is
+    /// geometry ([`alpha::apply_masks`]): the projection sees only what is kept.
+    Mask { cutoff: f32 },
+    /// The surface is composited over what lies behind it with its alpha as opacity.
+    Blend,
 }
 
 /// How camera space maps to the image. The camera looks down `-Z` of camera space with `+Y`

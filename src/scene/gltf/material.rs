@@ -1,6 +1,6 @@
-//! Materials (`baseColorFactor`, `doubleSided`, `KHR_materials_unlit`, `emissiveFactor`,
-//! `KHR_materials_emissive_strength`) and the one directional light `KHR_lights_punctual`
-//! gives.
+//! Materials (`baseColorFactor` with its alpha, `alphaMode`, `alphaCutoff`, `doubleSided`,
+//! `KHR_materials_unlit`, `emissiveFactor`, `KHR_materials_emissive_strength`) and the one
+//! directional light `KHR_lights_punctual` gives.
 
 use glam::{DVec3, Vec3};
 use gltf::json;
@@ -8,13 +8,13 @@ use gltf::json::validation::Checked;
 
 use super::traversal::Traversal;
 use super::{GltfError, LoadStats, Loader};
-use crate::scene::{Lighting, Material};
+use crate::scene::{Alpha, AlphaMode, Lighting, Material};
 
 impl Loader<'_> {
     pub(super) fn material(&self, index: usize, m: &json::Material) -> Result<Material, GltfError> {
         let factor = m.pbr_metallic_roughness.base_color_factor.0;
         self.check_factor(index, "baseColorFactor", &factor)?;
-        let [r, g, b, _] = factor;
+        let [r, g, b, a] = factor;
         let base_color = Vec3::new(r, g, b);
         let unlit = m.extensions.as_ref().is_some_and(|e| e.unlit.is_some());
         Ok(Material {
@@ -22,6 +22,27 @@ impl Loader<'_> {
             lit: !unlit,
             double_sided: m.double_sided,
             emissive: self.emissive(index, m)?,
+            alpha: Alpha {
+                factor: a,
+                mode: self.alpha_mode(index, m)?,
+            },
+        })
+    }
+
+    /// `alphaMode` (validated by the `gltf` crate: an unknown name is refused there) and, for
+    /// `MASK`, `alphaCutoff` (default ½; finite and at least 0, glTF 2.0 §5.19).
+    fn alpha_mode(&self, index: usize, m: &json::Material) -> Result<AlphaMode, GltfError> {
+        use json::material::AlphaMode as Mode;
+        let cutoff = m.alpha_cutoff.map_or(0.5, |c| c.0);
+        if m.alpha_cutoff.is_some() && !(cutoff.is_finite() && cutoff >= 0.0) {
+            return Err(self.invalid(format!(
+                "material {index}: alphaCutoff is {cutoff:?}, not a finite number of at least 0"
+            )));
+        }
+        Ok(match m.alpha_mode {
+            Checked::Valid(Mode::Mask) => AlphaMode::Mask { cutoff },
+            Checked::Valid(Mode::Blend) => AlphaMode::Blend,
+            _ => AlphaMode::Opaque,
         })
     }
 

@@ -24,7 +24,8 @@
 //!    buffer view and buffer range is checked with overflow-checked arithmetic first, byte
 //!    strides are honoured, sparse accessors are substituted here. Accepted encodings:
 //!    `POSITION` and `NORMAL` `VEC3` float; `COLOR_0` `VEC3`/`VEC4` float or normalized
-//!    unsigned byte/short (alpha is dropped: the renderer is opaque); indices unsigned
+//!    unsigned byte/short (a `VEC4`'s alpha, in [0, 1], is kept for `MASK` and `BLEND`
+//!    materials as [`Mesh::alphas`]); indices unsigned
 //!    byte/short/int. Other attributes (texture coordinates, tangents, joints) are ignored.
 //! 5. **Primitives.** Modes triangles, triangle strip and triangle fan become triangles, in the
 //!    windings the glTF specification gives; points and lines are skipped and counted
@@ -41,8 +42,10 @@
 //!    neighbour. Each primitive of each mesh instance is its own [`Mesh`] (one material per
 //!    mesh); exporters split primitives by material, so an edge between two primitives is a
 //!    material boundary, which is tagged anyway. Vertices no kept triangle uses are dropped.
-//! 7. **Materials**: `baseColorFactor` (linear; alpha dropped; a component outside [0, 1],
-//!    which the specification forbids, is refused, not clamped), `doubleSided`,
+//! 7. **Materials**: `baseColorFactor` (linear; a component outside [0, 1],
+//!    which the specification forbids, is refused, not clamped), `alphaMode` and
+//!    `alphaCutoff` (finite, ≥ 0) with the factor's alpha ([`Material::alpha`]; `MASK` meshes
+//!    are cut to their kept part after loading, [`alpha::apply_masks`]), `doubleSided`,
 //!    `KHR_materials_unlit`, and `emissiveFactor` times `KHR_materials_emissive_strength`
 //!    (each factor in [0, 1], the strength finite and ≥ 0), added after lighting. Emission is
 //!    added to unlit materials too: their text ignores the PBR properties "related to lighting
@@ -95,7 +98,7 @@ use gltf::json;
 use gltf::json::mesh::Semantic;
 use gltf::json::validation::{Checked, Validate};
 
-use super::{Material, Mesh, Scene};
+use super::{AlphaMode, Material, Mesh, Scene, alpha};
 use camera::framing_camera;
 use container::split_container;
 pub use error::GltfError;
@@ -227,6 +230,13 @@ pub struct LoadStats {
     /// Material textures not drawn because their image is not PNG or JPEG (KTX2, WebP, …)
     /// or comes only from an extension; the material shows its factors there.
     pub textures_unsupported: usize,
+    /// What the `MASK` materials' cut did ([`alpha::apply_masks`]).
+    pub alpha_mask: alpha::MaskStats,
+    /// Triangles of `BLEND` materials whose vertex alphas differ: their opacity is the mean.
+    pub blend_alpha_averaged: usize,
+    /// Meshes of `BLEND` materials whose base-colour texture has alpha below 1: that alpha is
+    /// not used (the opacity is the factor times the vertex alpha).
+    pub blend_texture_alpha_ignored: usize,
 }
 
 /// Loads a `.gltf` or `.glb` file; external buffers are resolved relative to its directory.
@@ -452,19 +462,17 @@ impl<'a> Loader<'a> {
                     Some(m) => return Err(self.invalid(format!("material {m} does not exist"))),
                     None => *default_material.get_or_insert_with(|| {
                         materials.push(Material {
-                            base_color: Vec3::ONE,
                             lit: true,
-                            double_sided: false,
-                            emissive: Vec3::ZERO,
+                            ..Material::unlit(Vec3::ONE)
                         });
                         materials.len() - 1
                     }),
                 };
                 let what = format!("mesh {mesh_index} primitive {p}");
                 let maps = material_textures.get(material).cloned().unwrap_or_default();
-                if let Some(out) =
-                    self.primitive(&what, prim, instance, (material, &maps), &mut stats)?
-                {
+                let uses_alpha = materials[material].alpha.mode != AlphaMode::Opaque;
+                let of = (material, &maps, uses_alpha);
+                if let Some(out) = self.primitive(&what, prim, instance, of, &mut stats)? {
                     meshes.push(out);
                 }
             }
@@ -517,16 +525,29 @@ impl<'a> Loader<'a> {
             u64::from(width) * u64::from(height) * BYTES_PER_PIXEL,
             options,
         )?;
+        let mut scene = Scene {
+            meshes,
+            materials,
+            camera,
+            lighting,
+            background,
+            width,
+            height,
+        };
+        stats.alpha_mask = alpha::apply_masks(&mut scene);
+        stats.blend_alpha_averaged = alpha::blend_alpha_averaged(&scene);
+        stats.blend_texture_alpha_ignored = scene
+            .meshes
+            .iter()
+            .filter(|m| {
+                scene.materials[m.material].alpha.mode == AlphaMode::Blend
+                    && m.base_texture
+                        .as_ref()
+                        .is_some_and(|t| t.texture.texels().iter().any(|t| t.w < 1.0))
+            })
+            .count();
         Ok(Loaded {
-            scene: Scene {
-                meshes,
-                materials,
-                camera,
-                lighting,
-                background,
-                width,
-                height,
-            },
+            scene,
             default_size,
             stats,
         })

@@ -28,7 +28,7 @@ impl Loader<'_> {
         what: &str,
         prim: &json::mesh::Primitive,
         instance: &Instance,
-        (material, maps): (usize, &MaterialTextures),
+        (material, maps, uses_alpha): (usize, &MaterialTextures, bool),
         stats: &mut LoadStats,
     ) -> Result<Option<Mesh>, GltfError> {
         let mode = match prim.mode {
@@ -77,19 +77,33 @@ impl Loader<'_> {
                     })
                     .collect()
             });
-        let colors: Option<Vec<Rgb>> = self
-            .attribute(what, prim, Semantic::Colors(0), Use::Color, Some(n))?
-            .map(|(dims, v)| {
-                v.chunks_exact(dims)
-                    .map(|c| canonical(DVec3::new(c[0], c[1], c[2]).as_vec3()))
-                    .collect()
-            });
+        let color_values = self.attribute(what, prim, Semantic::Colors(0), Use::Color, Some(n))?;
+        let colors: Option<Vec<Rgb>> = color_values.as_ref().map(|(dims, v)| {
+            v.chunks_exact(*dims)
+                .map(|c| canonical(DVec3::new(c[0], c[1], c[2]).as_vec3()))
+                .collect()
+        });
+        // VEC4 colours carry alpha: kept for materials that use it (MASK, BLEND).
+        let alphas: Option<Vec<f32>> = color_values
+            .as_ref()
+            .filter(|(dims, _)| *dims == 4 && uses_alpha)
+            .map(|(_, v)| v.chunks_exact(4).map(|c| c[3] as f32 + 0.0).collect());
         if let Some(element) = colors.iter().flatten().position(|c| !c.is_finite()) {
             return Err(GltfError::NonFinite {
                 file: self.file.to_owned(),
                 what: format!("{what}: COLOR_0 (as f32)"),
                 element,
             });
+        }
+        if let Some(k) = alphas
+            .iter()
+            .flatten()
+            .position(|a| !(0.0..=1.0).contains(a))
+        {
+            let a = alphas.as_ref().map_or(f32::NAN, |v| v[k]);
+            return Err(self.invalid(format!(
+                "{what}: COLOR_0 alpha of vertex {k} is {a:?}, outside [0, 1]"
+            )));
         }
         let uv = [&maps.base, &maps.emissive].map(|r| {
             r.as_ref().map(|r| {
@@ -162,6 +176,7 @@ impl Loader<'_> {
         };
         let mirrored = world.determinant() < 0.0;
         let mut welder = Welder::new(material, n, normals.is_some(), colors.is_some(), &uv);
+        welder.mesh.alphas = alphas.is_some().then(Vec::new);
         for [a, b, c] in triangles {
             let (a, b, c) = (a as usize, b as usize, c as usize);
             let [pa, pb, pc] = [a, b, c].map(|i| positions[i].as_dvec3());
@@ -170,8 +185,8 @@ impl Loader<'_> {
                 continue;
             }
             let order = if mirrored { [a, c, b] } else { [a, b, c] };
-            let tri = order
-                .map(|i| welder.vertex(i, &positions, normals.as_deref(), colors.as_deref(), &uv));
+            let attributes = (normals.as_deref(), colors.as_deref(), alphas.as_deref());
+            let tri = order.map(|i| welder.vertex(i, &positions, attributes, &uv));
             welder.mesh.push_polygon(&tri);
         }
         stats.vertices_welded += welder.welded;

@@ -1,6 +1,6 @@
 //! Welding (DESIGN §6): the vertices of one emitted mesh that are bitwise identical in every
-//! attribute the renderer uses (texture coordinates of the material's textures included) share
-//! one index, so the adjacent-polygon list finds their edges.
+//! attribute the renderer uses (texture coordinates of the material's textures and vertex alpha
+//! included) share one index, so the adjacent-polygon list finds their edges.
 
 use std::collections::HashMap;
 use std::collections::hash_map::Entry;
@@ -14,6 +14,9 @@ use crate::texture::Texture;
 /// A primitive's texture coordinates per texture slot (base colour, emission): the texture's
 /// index and one coordinate pair per source vertex.
 pub(super) type SlotCoordinates = [Option<(Arc<Texture>, Vec<Vec2>)>; 2];
+
+/// A primitive's per-vertex normals, colours and alphas, where it has them.
+pub(super) type VertexAttributes<'a> = (Option<&'a [Vec3]>, Option<&'a [Rgb]>, Option<&'a [f32]>);
 
 /// `-0.0 → 0.0`, so that welding does not split on the sign of zero.
 pub(super) fn canonical(v: Vec3) -> Vec3 {
@@ -29,7 +32,7 @@ pub(super) struct Welder {
     pub(super) mesh: Mesh,
     /// Source vertex → emitted vertex, `u32::MAX` while unused.
     remap: Vec<u32>,
-    table: HashMap<[u32; 13], u32>,
+    table: HashMap<[u32; 14], u32>,
     pub(super) welded: usize,
 }
 
@@ -60,12 +63,13 @@ impl Welder {
         }
     }
 
+    /// The emitted index of source vertex `i`, with its normal, colour and alpha where the
+    /// primitive has them.
     pub(super) fn vertex(
         &mut self,
         i: usize,
         p: &[Vec3],
-        n: Option<&[Vec3]>,
-        c: Option<&[Rgb]>,
+        (n, c, a): VertexAttributes,
         uv: &SlotCoordinates,
     ) -> u32 {
         if self.remap[i] != u32::MAX {
@@ -73,12 +77,13 @@ impl Welder {
         }
         let normal = n.map_or(Vec3::ZERO, |n| n[i]);
         let color = c.map_or(Vec3::ZERO, |c| c[i]);
+        let alpha = a.map_or(0.0, |a| a[i]);
         let coords = [0, 1].map(|k| {
             uv[k]
                 .as_ref()
                 .map_or(Vec2::ZERO, |(_, c)| c[i] + Vec2::ZERO)
         });
-        let mut key = [0u32; 13];
+        let mut key = [0u32; 14];
         key[..3].copy_from_slice(&bits(p[i]));
         key[3..6].copy_from_slice(&bits(normal));
         key[6..9].copy_from_slice(&bits(color));
@@ -86,6 +91,7 @@ impl Welder {
             key[9 + 2 * k] = c.x.to_bits();
             key[10 + 2 * k] = c.y.to_bits();
         }
+        key[13] = alpha.to_bits();
         let index = match self.table.entry(key) {
             Entry::Occupied(e) => {
                 self.welded += 1;
@@ -98,6 +104,9 @@ impl Welder {
                 }
                 if let Some(colors) = &mut self.mesh.colors {
                     colors.push(color);
+                }
+                if let Some(alphas) = &mut self.mesh.alphas {
+                    alphas.push(alpha);
                 }
                 let slots = [&mut self.mesh.base_texture, &mut self.mesh.emissive_texture];
                 for (slot, c) in slots.into_iter().zip(coords) {

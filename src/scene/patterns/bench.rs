@@ -158,6 +158,7 @@ pub fn field_scene(
         lit: true,
         double_sided: false,
         emissive: Vec3::ZERO,
+        alpha: crate::scene::Alpha::OPAQUE,
     });
     let mut mesh = Mesh::new(0);
     if nx > 0 && ny > 0 {
@@ -228,6 +229,7 @@ pub fn field_scene(
             lit: true,
             double_sided: false,
             emissive: Vec3::ZERO,
+            alpha: crate::scene::Alpha::OPAQUE,
         });
         let mut obj = Mesh::new(scene.materials.len() - 1);
         // Apex displaced sideways by the tilt; it is nearer than the base by `radius` world

@@ -75,6 +75,7 @@ pub fn build(width: u32, height: u32, _t: f64) -> Scene {
             lit: true,
             double_sided: false,
             emissive: Vec3::ZERO,
+            alpha: crate::scene::Alpha::OPAQUE,
         }],
         camera: Camera::pixel_orthographic(width, height),
         lighting: Lighting::default(),

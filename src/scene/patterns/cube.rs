@@ -71,6 +71,7 @@ fn scene(width: u32, height: u32, t: f64, px_per_unit: f64) -> Scene {
             lit: true,
             double_sided: false,
             emissive: Vec3::ZERO,
+            alpha: crate::scene::Alpha::OPAQUE,
         }],
         camera,
         lighting: Lighting::default(),
