@@ -131,19 +131,21 @@ fn cli_obeys_the_memory_limit_and_the_process_limits() {
         "{err}"
     );
     if cfg!(target_os = "linux") {
-        // An 8 GiB address-space limit: scanline at 16384² (44 bytes per pixel, 11.8 GB)
-        // aborted there; now the limit is read and the render refused.
+        // A 2 GiB address-space limit: scanline at 16384² (the image, 12 bytes per pixel, and
+        // one band of 64 rows of f64 sums per thread, 3.3 GB) would abort there; the limit is
+        // read and the render refused.
         let err = run(Command::new("sh").args([
             "-c",
-            "ulimit -v 8388608 && exec \"$0\" render behind-edge --size 16384x16384 -m scanline",
+            "ulimit -v 2097152 && exec \"$0\" --threads 2 render behind-edge --size 16384x16384 \
+             -m scanline",
             prefilter,
         ]));
         assert!(
-            err.contains("scanline n=16 at 16384x16384 needs about 11811160064 bytes"),
+            err.contains("scanline n=16 at 16384x16384 needs about 3288334336 bytes"),
             "{err}"
         );
         assert!(
-            err.contains("the process's address-space limit of 8589934592"),
+            err.contains("the process's address-space limit of 2147483648"),
             "{err}"
         );
     }

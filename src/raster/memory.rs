@@ -18,6 +18,7 @@ use std::sync::OnceLock;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use super::Method;
+use super::bands::{BAND_ROWS, band_scratch_bytes};
 use super::reference::PixelPath;
 use super::supersample::SamplePattern;
 
@@ -66,8 +67,14 @@ impl Method {
                 };
                 samples.saturating_mul(IMAGE + DEPTH_KEY) + IMAGE
             }
-            // Colour sums in f64, a weight in f64, the image.
-            Method::Scanline(_) => 24 + 8 + IMAGE,
+            // The image, and the band scratch of colour sums and a weight in f64 per pixel.
+            Method::Scanline(_) => {
+                let scratch = band_scratch_bytes::<[f64; 4]>(
+                    pixels as usize,
+                    BAND_ROWS as usize * width as usize,
+                );
+                return pixels.saturating_mul(IMAGE).saturating_add(scratch as u64);
+            }
             // The z-buffer pass and the image; tags and records come with the scene.
             Method::Records(_) => IMAGE + DEPTH_KEY,
             Method::Priority(_) => IMAGE,

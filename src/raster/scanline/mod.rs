@@ -15,7 +15,9 @@
 //! 3. each visible segment is a rectangle `[x0, x1] × [y − ½/n, y + ½/n]`, splatted with
 //!    equation (5) into every pixel whose footprint it reaches. Its intensity is linear in `x`
 //!    (Gouraud), so the splat uses the partial sum `S` and the first moment `M` of the kernel,
-//!    `∫ (c₀ + c₁ u) h(u) du = c₀ ΔS + c₁ ΔM`, exact along the line.
+//!    `∫ (c₀ + c₁ u) h(u) du = c₀ ΔS + c₁ ΔM`, exact along the line. Under the box kernel,
+//!    whose footprint is the pixel, that is the length of the segment's part within the pixel
+//!    times the colour at the part's midpoint ([`splat_box_line`]: no kernel integrals).
 //!
 //! **Parallel bands** ([`super::bands`]). The output rows are cut into bands of [`BAND_ROWS`]
 //! rows, drawn in parallel. A band sweeps every sub-scanline whose footprint reaches its rows
@@ -236,13 +238,20 @@ impl ScanlineOptions {
             if owned {
                 segment_count += segments.len() as u64;
             }
+            if row_weights.is_empty() {
+                continue;
+            }
             row_offsets.clear();
             row_offsets.extend(
                 row_weights
                     .iter()
                     .map(|&(j, wy)| ((j - acc.row0) * acc.width, wy)),
             );
-            splat_line(acc, &integrals, polys, &segments, y, &row_offsets);
+            if filter == Filter::Box {
+                splat_box_line(acc, polys, &segments, y, &row_offsets);
+            } else {
+                splat_line(acc, &integrals, polys, &segments, y, &row_offsets);
+            }
         }
         segment_count
     }
@@ -360,6 +369,48 @@ fn splat_line(
         }
         for i in whole0..whole1 {
             add_to_rows(acc, rows, i as usize, colour.whole(i as f64 + 0.5));
+        }
+    }
+}
+
+/// Equation (5) for the visible segments of one sub-scanline at `y` under the box kernel,
+/// whose footprint is the pixel `[i, i + 1]` and lies in one row: every pixel a segment meets
+/// gets `wy · (c(m) ℓ, ℓ)` for the length `ℓ` of the segment within it and the midpoint `m`
+/// of that part — the integral of the affine colour over it, without kernel integrals — and
+/// a pixel it covers whole `wy · (c(cx), 1)`, as in [`splat_line`].
+fn splat_box_line(
+    acc: &mut Accumulator,
+    polys: &[ScreenPolygon],
+    segments: &[Segment],
+    y: f64,
+    rows: &[(usize, f64)],
+) {
+    let last_pixel = acc.width as i64 - 1;
+    for seg in segments {
+        let first = floor_i64(seg.x0).max(0);
+        let last = (ceil_i64(seg.x1) - 1).min(last_pixel);
+        if first > last {
+            continue;
+        }
+        let c = &polys[seg.poly].color;
+        let planes = [c.r.along_row(y), c.g.along_row(y), c.b.along_row(y)];
+        for i in first..=last {
+            let (left, right) = (i as f64, (i + 1) as f64);
+            let v = if seg.x0 <= left && right <= seg.x1 {
+                let cx = i as f64 + 0.5;
+                [planes[0].at(cx), planes[1].at(cx), planes[2].at(cx), 1.0]
+            } else {
+                let lo = if seg.x0 > left { seg.x0 } else { left };
+                let hi = if seg.x1 < right { seg.x1 } else { right };
+                let (len, m) = (hi - lo, 0.5 * (lo + hi));
+                [
+                    planes[0].at(m) * len,
+                    planes[1].at(m) * len,
+                    planes[2].at(m) * len,
+                    len,
+                ]
+            };
+            add_to_rows(acc, rows, i as usize, v);
         }
     }
 }
