@@ -196,21 +196,26 @@ pub fn check_scene(scene: &ScreenScene, ids_in_order: bool) -> Result<(), Render
         if poly.vertices.len() < 3 {
             return Err(bad(k, format!("has {} vertices", poly.vertices.len())));
         }
-        if let Some(v) = poly
-            .vertices
-            .iter()
-            .position(|v| !(v.pos.is_finite() && v.z.is_finite() && v.color.is_finite()))
-        {
+        // One pass over the vertices for both tests; the message names the first vertex
+        // that fails the first test, else the first that fails the second.
+        let (mut not_finite, mut outside) = (None, None);
+        for (i, v) in poly.vertices.iter().enumerate() {
+            if not_finite.is_none()
+                && !(v.pos.is_finite() && v.z.is_finite() && v.color.is_finite())
+            {
+                not_finite = Some(i);
+            }
+            if outside.is_none() && !(v.pos.cmpge(lo).all() && v.pos.cmple(hi).all()) {
+                outside = Some(i);
+            }
+        }
+        if let Some(v) = not_finite {
             return Err(bad(
                 k,
                 format!("vertex {v} has a NaN or infinite position, depth or colour"),
             ));
         }
-        if let Some(v) = poly
-            .vertices
-            .iter()
-            .position(|v| !(v.pos.cmpge(lo).all() && v.pos.cmple(hi).all()))
-        {
+        if let Some(v) = outside {
             let p = poly.vertices[v].pos;
             return Err(bad(
                 k,
@@ -223,10 +228,10 @@ pub fn check_scene(scene: &ScreenScene, ids_in_order: bool) -> Result<(), Render
             ));
         }
         let (d, c) = (&poly.depth, &poly.color);
-        let planes = [d.a, d.b, d.c]
-            .into_iter()
-            .chain([c.r, c.g, c.b].into_iter().flat_map(|p| [p.a, p.b, p.c]));
-        if !planes.into_iter().all(f64::is_finite) {
+        let planes = [
+            d.a, d.b, d.c, c.r.a, c.r.b, c.r.c, c.g.a, c.g.b, c.g.c, c.b.a, c.b.b, c.b.c,
+        ];
+        if !planes.iter().all(|x| x.is_finite()) {
             return Err(bad(k, "has a NaN or infinite depth or colour plane".into()));
         }
         if let Some(t) = &poly.textures
@@ -253,25 +258,27 @@ pub fn check_scene(scene: &ScreenScene, ids_in_order: bool) -> Result<(), Render
 fn convex_clockwise(poly: &crate::geometry::ScreenPolygon) -> bool {
     let v = &poly.vertices;
     let n = v.len();
+    let next = |i: usize| if i + 1 == n { 0 } else { i + 1 };
     let (mut area, mut flips, mut last_dx) = (0.0, 0, 0.0f64);
+    // The sign of a non-zero `dx`: the positions are finite, so `signum` is `dx > 0`.
+    let mut first_dx = None;
     for i in 0..n {
-        let (a, b, c) = (v[i].pos, v[(i + 1) % n].pos, v[(i + 2) % n].pos);
+        let (j, k) = (next(i), next(next(i)));
+        let (a, b, c) = (v[i].pos, v[j].pos, v[k].pos);
         if (b - a).perp_dot(c - b) < 0.0 {
             return false;
         }
         area += a.perp_dot(b);
         let dx = b.x - a.x;
         if dx != 0.0 {
-            flips += usize::from(last_dx != 0.0 && dx.signum() != last_dx.signum());
+            first_dx.get_or_insert(dx > 0.0);
+            flips += usize::from(last_dx != 0.0 && (dx > 0.0) != (last_dx > 0.0));
             last_dx = dx;
         }
     }
     // The sign of the first edge against the last closes the loop.
-    let first_dx = (0..n)
-        .map(|i| v[(i + 1) % n].pos.x - v[i].pos.x)
-        .find(|&dx| dx != 0.0);
-    if let Some(dx) = first_dx {
-        flips += usize::from(dx.signum() != last_dx.signum());
+    if let Some(positive) = first_dx {
+        flips += usize::from(positive != (last_dx > 0.0));
     }
     area > 0.0 && flips <= 2
 }

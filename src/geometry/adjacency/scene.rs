@@ -19,14 +19,27 @@
 //! screen weld would not (a neighbour only ever goes missing — across meshes, across the
 //! diagonals of a triangulated polygon, along clipped edges — which tags more pixels, never
 //! fewer).
+//!
+//! Most screen polygons are *copies* of their mesh polygon: not clipped, so their vertices
+//! are the mesh ring's, reversed when they face the camera (projection reverses front faces
+//! into screen order) and as they are when they face away. For two copies the test needs no
+//! look at the other polygon: one pass in polygon order marks each copy's vertex as
+//! *canonical* when its value equals the first value its weld class took on the screen, and
+//! two copies facing the same way share an edge when its four vertex copies are canonical
+//! (values equal to one value are equal to each other); two facing opposite ways run the edge
+//! the same way on the screen and never do. Such an edge reads only compact per-polygon and
+//! per-slot arrays, where reading the neighbour's vertices was a cache miss per edge. Edges
+//! with a vertex that is not canonical (a face-shaded mesh, where each face gives a shared
+//! vertex its own colour) compare the neighbour's vertices, and polygons that are not copies
+//! search their mesh ring too: the result is the search's everywhere.
 
 use std::fmt;
 use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
-use super::{Adjacency, NO_NEIGHBOUR, edge_offsets, fingerprint, match_edges, radix_sort_high};
-use crate::geometry::{PolygonId, ScreenPolygon, ScreenScene, ScreenVertex};
+use super::{Adjacency, NO_NEIGHBOUR, bits, fingerprint, match_edges, radix_sort_high, same_bits};
+use crate::geometry::{Facing, PolygonId, ScreenPolygon, ScreenScene, ScreenVertex};
 use crate::scene::{Mesh, Scene};
 
 /// Polygons per parallel task of [`SceneAdjacency::screen_adjacency`].
@@ -46,8 +59,13 @@ pub struct SceneAdjacency {
     /// `ring[start[g]..start[g + 1]]`, its edge `f` from `ring[f]` to the next.
     start: Vec<u32>,
     ring: Vec<u32>,
+    /// The weld class of each ring vertex (an index below `welded_vertices`).
+    class: Vec<u32>,
     /// The polygon (global index) across each edge slot, or [`NO_NEIGHBOUR`].
     neighbours: Vec<PolygonId>,
+    /// For each edge slot with a neighbour, the same edge's index in the neighbour's ring
+    /// (its edge `f` runs from `ring[f]` to the next); unused elsewhere.
+    across: Vec<u32>,
     /// Weld classes (distinct vertices after welding), over all meshes.
     pub welded_vertices: usize,
     /// Wall time [`SceneAdjacency::build`] took: a scene's `prepare` phase.
@@ -183,12 +201,15 @@ impl SceneAdjacency {
             first_polygon.push((start.len() - 1) as u32);
             key_base = key_base.wrapping_add(mesh.positions.len() as u32);
         }
-        let neighbours = match_edges(&start, class, classes as usize);
+        let neighbours = match_edges(&start, class.clone(), classes as usize);
+        let across = across_slots(&start, &class, &neighbours);
         Self {
             first_polygon,
             start,
             ring,
+            class,
             neighbours,
+            across,
             welded_vertices: classes as usize,
             prepare_time: started.elapsed(),
         }
@@ -230,9 +251,16 @@ impl SceneAdjacency {
         true
     }
 
-    /// Bytes held.
+    /// Bytes held: 16 per edge slot (key, class, neighbour, its edge) and 4 per polygon and
+    /// mesh.
     pub fn bytes(&self) -> usize {
-        (self.first_polygon.len() + self.start.len() + self.ring.len() + self.neighbours.len()) * 4
+        (self.first_polygon.len()
+            + self.start.len()
+            + self.ring.len()
+            + self.class.len()
+            + self.neighbours.len()
+            + self.across.len())
+            * 4
     }
 
     /// The global index of mesh polygon `source` of mesh `surface`, if the list has it.
@@ -250,32 +278,80 @@ impl SceneAdjacency {
     /// In parallel over fixed chunks of polygons, each slot computed on its own: the result
     /// does not depend on the number of threads.
     pub fn screen_adjacency(&self, screen: &ScreenScene) -> Adjacency {
-        // The one screen polygon of each mesh polygon, or none, or `SPLIT`.
+        let polygons = &screen.polygons;
+        // In one pass over the polygons: their edge offsets (as `edge_offsets`); the one screen
+        // polygon of each mesh polygon, or none, or `SPLIT`; which screen polygons are copies
+        // and which way they face; which of their vertices are canonical.
+        let mut offsets = Vec::with_capacity(polygons.len() + 1);
+        offsets.push(0u32);
         let mut screen_of = vec![NO_NEIGHBOUR; self.start.len() - 1];
-        for p in &screen.polygons {
-            if let Some(g) = self.global(p.surface, p.source) {
-                let slot = &mut screen_of[g];
-                *slot = if *slot == NO_NEIGHBOUR { p.id } else { SPLIT };
+        let mut kind = vec![0u8; polygons.len()];
+        let mut canonical = Vec::with_capacity(3 * polygons.len());
+        // The first value of each weld class on the screen, flagged `PRESENT`.
+        let mut first_value = vec![[0u64; 5]; self.welded_vertices];
+        for (p, poly) in polygons.iter().enumerate() {
+            let n = poly.vertices.len();
+            offsets.push(offsets[p] + n as u32);
+            let Some(g) = self.global(poly.surface, poly.source) else {
+                canonical.extend((0..n).map(|_| false));
+                continue;
+            };
+            let slot = &mut screen_of[g];
+            *slot = if *slot == NO_NEIGHBOUR {
+                poly.id
+            } else {
+                SPLIT
+            };
+            let (s0, s1) = (self.start[g] as usize, self.start[g + 1] as usize);
+            let (ring, v) = (&self.ring[s0..s1], &poly.vertices);
+            let m = ring.len();
+            let front = poly.facing == Facing::Front;
+            let ring_slot = |k: usize| if front { m - 1 - k } else { k };
+            if n != m || (0..m).any(|k| v[k].key != ring[ring_slot(k)]) {
+                canonical.extend((0..n).map(|_| false));
+                continue;
+            }
+            kind[p] = COPY | if front { FRONT } else { 0 };
+            for (k, vertex) in v.iter().enumerate() {
+                let mut value = bits(vertex);
+                value[4] |= PRESENT;
+                let first = &mut first_value[self.class[s0 + ring_slot(k)] as usize];
+                if first[4] & PRESENT == 0 {
+                    *first = value;
+                }
+                canonical.push(same_bits(first, &value));
             }
         }
-        let offsets = edge_offsets(screen);
-        let mut neighbours = vec![NO_NEIGHBOUR; *offsets.last().unwrap() as usize];
+        drop(first_value);
+        let slots = canonical.len();
+        let copies = Copies {
+            screen_of: &screen_of,
+            kind: &kind,
+            offsets: &offsets,
+            canonical: &canonical,
+        };
+        let mut neighbours = vec![NO_NEIGHBOUR; slots];
         // Chunks of polygons; their slots are contiguous.
         let mut rest = neighbours.as_mut_slice();
         let mut chunks = Vec::new();
-        for first in (0..screen.polygons.len()).step_by(POLYGON_CHUNK) {
-            let last = (first + POLYGON_CHUNK).min(screen.polygons.len());
+        for first in (0..polygons.len()).step_by(POLYGON_CHUNK) {
+            let last = (first + POLYGON_CHUNK).min(polygons.len());
             let len = (offsets[last] - offsets[first]) as usize;
             let (chunk, tail) = rest.split_at_mut(len);
             chunks.push((first..last, chunk));
             rest = tail;
         }
-        chunks.into_par_iter().for_each(|(polygons, slots)| {
+        chunks.into_par_iter().for_each(|(range, slots)| {
             let mut at = 0;
-            for p in polygons {
-                let poly = &screen.polygons[p];
+            for p in range {
+                let poly = &polygons[p];
                 let n = poly.vertices.len();
-                self.neighbours_of(screen, &screen_of, poly, &mut slots[at..at + n]);
+                let out = &mut slots[at..at + n];
+                if kind[p] & COPY != 0 {
+                    self.neighbours_of_copy(screen, &copies, p, out);
+                } else {
+                    self.neighbours_of(screen, &screen_of, poly, out);
+                }
                 at += n;
             }
         });
@@ -283,6 +359,68 @@ impl SceneAdjacency {
             neighbours,
             offsets,
             welded_vertices: self.welded_vertices,
+        }
+    }
+
+    /// The neighbours of the edges of screen polygon `p`, a copy of its mesh polygon, into
+    /// `out` (see the module docs): a neighbour that is a copy too is judged from the compact
+    /// arrays of `copies` alone, another one by its vertices.
+    fn neighbours_of_copy(
+        &self,
+        screen: &ScreenScene,
+        copies: &Copies<'_>,
+        p: usize,
+        out: &mut [PolygonId],
+    ) {
+        let poly = &screen.polygons[p];
+        let Some(g) = self.global(poly.surface, poly.source) else {
+            return;
+        };
+        let s0 = self.start[g] as usize;
+        let m = out.len();
+        let kind = copies.kind[p];
+        let front = kind & FRONT != 0;
+        let base = copies.offsets[p] as usize;
+        let canonical = |base: usize, e: usize, m: usize| {
+            copies.canonical[base + e]
+                && copies.canonical[base + if e + 1 == m { 0 } else { e + 1 }]
+        };
+        for (e, out) in out.iter_mut().enumerate() {
+            let f = mesh_edge(front, e, m);
+            let h = self.neighbours[s0 + f];
+            if h == NO_NEIGHBOUR {
+                continue;
+            }
+            let q = copies.screen_of[h as usize];
+            if q == NO_NEIGHBOUR || q == SPLIT {
+                continue;
+            }
+            let q_kind = copies.kind[q as usize];
+            if q_kind & COPY != 0 {
+                // Facing the other way, the two run the same way on the screen: no pair.
+                if q_kind != kind {
+                    continue;
+                }
+                let m_h = (self.start[h as usize + 1] - self.start[h as usize]) as usize;
+                let f_h = self.across[s0 + f] as usize;
+                if f_h < m_h
+                    && canonical(base, e, m)
+                    && canonical(
+                        copies.offsets[q as usize] as usize,
+                        mesh_edge(front, f_h, m_h),
+                        m_h,
+                    )
+                {
+                    *out = q;
+                    continue;
+                }
+            }
+            // Not a copy, or a vertex that is not canonical: the neighbour's vertices decide.
+            let v = &poly.vertices;
+            let (a, b) = (&v[e], &v[if e + 1 == m { 0 } else { e + 1 }]);
+            if shares_edge(&screen.polygons[q as usize], a, b) {
+                *out = q;
+            }
         }
     }
 
@@ -325,6 +463,62 @@ impl SceneAdjacency {
             }
         }
     }
+}
+
+/// A screen polygon that is a copy of its mesh polygon ([`SceneAdjacency::screen_adjacency`]).
+const COPY: u8 = 1;
+/// A copy that faces the camera (its vertices are its mesh ring reversed).
+const FRONT: u8 = 2;
+/// Flags a class's first value as taken (above the colour's 32 bits).
+const PRESENT: u64 = 1 << 32;
+
+/// What [`SceneAdjacency::neighbours_of_copy`] reads of the frame.
+struct Copies<'a> {
+    /// The screen polygon of each mesh polygon, [`NO_NEIGHBOUR`] or [`SPLIT`].
+    screen_of: &'a [PolygonId],
+    /// Per screen polygon: [`COPY`] and [`FRONT`].
+    kind: &'a [u8],
+    /// The screen's edge offsets (as [`super::edge_offsets`]).
+    offsets: &'a [u32],
+    /// Per vertex slot of a copy: its value is its class's first on the screen.
+    canonical: &'a [bool],
+}
+
+/// The mesh edge along screen edge `e` of a copy of a mesh polygon of `m > e` vertices, and
+/// back (the map is its own inverse): reversed (`front`), vertex `k` is ring vertex
+/// `m − 1 − k`, so the edge from it runs along mesh edge `m − 2 − e` (`m − 1` for the last);
+/// else edge `e`.
+fn mesh_edge(front: bool, e: usize, m: usize) -> usize {
+    if !front {
+        e
+    } else if e + 1 < m {
+        m - 2 - e
+    } else {
+        m - 1
+    }
+}
+
+/// For each edge slot of the polygons whose rings start at `start` (vertex classes `class`)
+/// with a neighbour (`neighbours`, global polygon indices), the index of the same edge in the
+/// neighbour's ring: the one between the same two classes the other way (always there: the
+/// match joined two such edges; `u32::MAX` were it not, and the pair is dropped).
+fn across_slots(start: &[u32], class: &[u32], neighbours: &[PolygonId]) -> Vec<u32> {
+    let mut across = vec![0u32; neighbours.len()];
+    for g in 0..start.len() - 1 {
+        let (s0, s1) = (start[g] as usize, start[g + 1] as usize);
+        for s in s0..s1 {
+            let h = neighbours[s];
+            if h == NO_NEIGHBOUR {
+                continue;
+            }
+            let (a, b) = (class[s], class[if s + 1 == s1 { s0 } else { s + 1 }]);
+            let (t0, t1) = (start[h as usize] as usize, start[h as usize + 1] as usize);
+            across[s] = (t0..t1)
+                .find(|&t| class[t] == b && class[if t + 1 == t1 { t0 } else { t + 1 }] == a)
+                .map_or(u32::MAX, |t| (t - t0) as u32);
+        }
+    }
+    across
 }
 
 /// Whether `q` has the edge `b → a` (the opposite direction of `a → b`) with vertices equal

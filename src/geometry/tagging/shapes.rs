@@ -1,9 +1,9 @@
 //! What tagging needs of each polygon before the adjacency is known: its bounds and depth
 //! range, whether it is small or thin, its facing, and the screen tiles of the
 //! interpenetration search, gathered in one parallel pass over the scene (triangles take
-//! fixed-size paths). The polygons are sorted once by their boxes' left sides (a radix sort)
-//! and binned by tile with a counting sort in that order, so each tile's bin is sorted as the
-//! search's sweep wants it.
+//! fixed-size paths) straight into their columns. The polygons are sorted once by their
+//! boxes' left sides (a radix sort) and binned by tile with a counting sort in that order, so
+//! each tile's bin is sorted as the search's sweep wants it.
 
 use glam::DVec2;
 use rayon::prelude::*;
@@ -35,6 +35,7 @@ pub fn min_width(points: &[DVec2]) -> f64 {
 
 /// What the interpenetration search needs of one polygon, gathered in the pass that tags its
 /// edges.
+#[derive(Clone, Copy)]
 pub(super) struct Shape {
     /// Bounds `[x0, y0, x1, y1]` and depth range `[z0, z1]`.
     pub(super) bounds: [f64; 6],
@@ -170,6 +171,12 @@ pub struct PolygonShapes {
     pub(super) crease: f64,
 }
 
+/// Side of the square screen tiles that bin polygons for the intersection search, pixels.
+pub(super) const TILE: f64 = 16.0;
+
+/// Polygons per parallel task of [`PolygonShapes::gather`].
+const GATHER_CHUNK: usize = 2048;
+
 /// Polygons whose boxes span more tiles than this are searched by depth over the whole
 /// screen ([`TileBins::big`]) instead of being copied into every tile's bin.
 pub(super) const BIG_TILES: u32 = 64;
@@ -203,27 +210,32 @@ pub(super) fn same_geometry(a: &ScreenPolygon, b: &ScreenPolygon) -> bool {
 /// For every polygon, whether an earlier one has its geometry ([`same_geometry`]): only the
 /// first of each geometry takes part in the interpenetration search. `fingerprints` are the
 /// polygons' [`geometry_fingerprint`]s.
+///
+/// One pass in index order over an open-addressing table of polygon indices (linear probing,
+/// at most half full): a polygon is a duplicate when a polygon already in the table has its
+/// fingerprint and its geometry, else it goes in. Equal fingerprints of different geometry
+/// (a collision) each keep a slot of their own, so the first of every geometry stays.
 fn duplicates(scene: &ScreenScene, fingerprints: &[u64]) -> Vec<bool> {
-    let mut duplicate = vec![false; fingerprints.len()];
-    let order = sorted_by_key(fingerprints);
-    let fp = |k: u32| fingerprints[k as usize];
-    let mut firsts: Vec<u32> = Vec::new();
-    for run in order.chunk_by(|&a, &b| fp(a) == fp(b)) {
-        if run.len() < 2 {
-            continue;
-        }
-        // In index order within the run: the first of each geometry stays.
-        firsts.clear();
-        for &k in run {
-            let poly = &scene.polygons[k as usize];
-            if firsts
-                .iter()
-                .any(|&f| same_geometry(&scene.polygons[f as usize], poly))
-            {
-                duplicate[k as usize] = true;
-            } else {
-                firsts.push(k);
+    let n = fingerprints.len();
+    let mut duplicate = vec![false; n];
+    let size = (2 * n).next_power_of_two().max(16);
+    let mask = size - 1;
+    let mut table = vec![u32::MAX; size];
+    for (k, &fp) in fingerprints.iter().enumerate() {
+        let mut slot = (fp >> 32) as usize & mask;
+        loop {
+            let first = table[slot];
+            if first == u32::MAX {
+                table[slot] = k as u32;
+                break;
             }
+            if fingerprints[first as usize] == fp
+                && same_geometry(&scene.polygons[first as usize], &scene.polygons[k])
+            {
+                duplicate[k] = true;
+                break;
+            }
+            slot = (slot + 1) & mask;
         }
     }
     duplicate
@@ -268,9 +280,11 @@ pub(super) fn tile_of(v: f64, n: usize) -> usize {
 }
 
 impl PolygonShapes {
-    /// Gathers the shapes of `scene`'s polygons for `options`, in parallel, then bins them
-    /// by tile (a counting sort in the order of their left sides).
+    /// Gathers the shapes of `scene`'s polygons for `options`, in parallel (fixed chunks,
+    /// each written in place into every column), then bins them by tile (a counting sort in
+    /// the order of their left sides).
     pub fn gather(scene: &ScreenScene, options: &TagOptions) -> Self {
+        let n = scene.polygons.len();
         let tiles_x = (scene.width as f64 / TILE).ceil().max(1.0) as usize;
         let tiles_y = (scene.height as f64 / TILE).ceil().max(1.0) as usize;
         let (w, h) = (scene.width as f64, scene.height as f64);
@@ -284,30 +298,44 @@ impl PolygonShapes {
             }
         };
         // Each polygon's shape, small flag, facing, tile range, left side and geometry
-        // fingerprint, in columns.
-        type Columns = (
-            (Vec<Shape>, Vec<bool>),
-            (Vec<Facing>, (Vec<[u32; 4]>, (Vec<u64>, Vec<u64>))),
-        );
-        let ((shapes, small), (facing, (ranges, (keys, fingerprints)))): Columns = scene
-            .polygons
-            .par_iter()
-            .map_init(Vec::new, |points, poly| {
-                let (shape, small) = Shape::of(poly, options, points);
-                let (r, key, fp) = if options.intersections {
-                    (
-                        range(&shape.bounds),
-                        ordered_bits_f64(shape.bounds[0]),
-                        geometry_fingerprint(poly),
-                    )
-                } else {
-                    ([1, 0, 1, 0], 0, 0)
-                };
-                ((shape, small), (poly.facing, (r, (key, fp))))
-            })
-            .unzip();
+        // fingerprint, in columns (the last three only for the search).
+        let search = options.intersections;
+        let mut shapes = vec![Shape { bounds: [0.0; 6] }; n];
+        let mut small = vec![false; n];
+        let mut facing = vec![Facing::Front; n];
+        let mut ranges = vec![[1u32, 0, 1, 0]; if search { n } else { 0 }];
+        let mut keys = vec![0u64; if search { n } else { 0 }];
+        let mut fingerprints = vec![0u64; if search { n } else { 0 }];
+        let columns = shapes
+            .par_chunks_mut(GATHER_CHUNK)
+            .zip(small.par_chunks_mut(GATHER_CHUNK))
+            .zip(facing.par_chunks_mut(GATHER_CHUNK))
+            .enumerate();
+        let polygons = |c: usize, len: usize| &scene.polygons[c * GATHER_CHUNK..][..len];
+        if search {
+            columns
+                .zip(ranges.par_chunks_mut(GATHER_CHUNK))
+                .zip(keys.par_chunks_mut(GATHER_CHUNK))
+                .zip(fingerprints.par_chunks_mut(GATHER_CHUNK))
+                .for_each_init(Vec::new, |points, ((((c, ((sh, sm), fa)), ra), ke), fp)| {
+                    for (k, poly) in polygons(c, sh.len()).iter().enumerate() {
+                        (sh[k], sm[k]) = Shape::of(poly, options, points);
+                        fa[k] = poly.facing;
+                        ra[k] = range(&sh[k].bounds);
+                        ke[k] = ordered_bits_f64(sh[k].bounds[0]);
+                        fp[k] = geometry_fingerprint(poly);
+                    }
+                });
+        } else {
+            columns.for_each_init(Vec::new, |points, (c, ((sh, sm), fa))| {
+                for (k, poly) in polygons(c, sh.len()).iter().enumerate() {
+                    (sh[k], sm[k]) = Shape::of(poly, options, points);
+                    fa[k] = poly.facing;
+                }
+            });
+        }
         let mut duplicate_count = 0;
-        let bins = options.intersections.then(|| {
+        let bins = search.then(|| {
             let tiles = tiles_x * tiles_y;
             let duplicate = duplicates(scene, &fingerprints);
             duplicate_count = duplicate.iter().filter(|&&d| d).count();
@@ -329,7 +357,7 @@ impl PolygonShapes {
                 }
             }
             let mut start = vec![0u32; tiles + 1];
-            for k in 0..ranges.len() {
+            for k in 0..n {
                 each_tile(&binned_range(k), tiles_x, |t| start[t + 1] += 1);
             }
             for t in 0..tiles {
@@ -374,12 +402,9 @@ impl PolygonShapes {
     }
 }
 
-/// Side of the square screen tiles that bin polygons for the intersection search, pixels.
-pub(super) const TILE: f64 = 16.0;
 /// The indices `0..keys.len()` ordered by key, ties by index: [`order_by_key_naive`] for
 /// few keys, [`order_by_key`] for many. The keys are the boxes' left sides (their
-/// [`ordered_bits_f64`], in `f64::total_cmp`'s order: the order the tiles' sweeps want) or
-/// the geometry fingerprints.
+/// [`ordered_bits_f64`], in `f64::total_cmp`'s order: the order the tiles' sweeps want).
 fn sorted_by_key(keys: &[u64]) -> Vec<u32> {
     if keys.len() < RADIX_MIN {
         order_by_key_naive(keys)
