@@ -12,9 +12,9 @@
 //!   exactly at its contour (a real, filtered edge), `BLEND` carried as the polygons' opacity
 //!   and drawn opaque, counted, by the methods that do not composite it.
 
-use glam::Vec3;
+use glam::{DVec2, Vec3};
 use prefilter::filter::Filter;
-use prefilter::geometry::project;
+use prefilter::geometry::{ScreenScene, project};
 use prefilter::metrics::errors;
 use prefilter::raster::Method;
 use prefilter::raster::records::RecordsOptions;
@@ -25,6 +25,7 @@ use prefilter::texture::TextureFilter;
 use serde_json::{Value, json};
 
 mod common;
+mod support;
 
 use common::{Doc, TempDir};
 
@@ -717,4 +718,136 @@ fn broken_alpha_fields_are_refused_by_name() {
     alpha_quad(&mut d, 0.0, 32.0, 0, [0.0, 1.5, 1.0, 0.0]);
     let err = load_error(&dir, &d);
     assert!(err.contains("COLOR_0 alpha of vertex 1 is 1.5"), "{err}");
+}
+
+// ---------------------------------------------------------------------------------------
+// Transparency: depth-priority blending and weighted blended OIT against exact layering.
+// ---------------------------------------------------------------------------------------
+
+/// A flat transparent polygon of opacity `alpha` in screen space.
+fn pane(scene: &mut ScreenScene, points: &[(f64, f64)], z: f64, color: Vec3, alpha: f32) {
+    let pts: Vec<DVec2> = points.iter().map(|&(x, y)| DVec2::new(x, y)).collect();
+    let id = scene.push_flat(&pts, z, color).unwrap();
+    scene.polygons[id as usize].alpha = alpha;
+}
+
+/// A small red pane at depth 0.3 well inside a large blue one at 0.6 (layered everywhere),
+/// over a grey background: no pixel's footprint meets edges of both, so back-to-front
+/// blending of filtered coverage is exact.
+fn layered_pair() -> ScreenScene {
+    let mut scene = ScreenScene::new(24, 20, Vec3::splat(0.5));
+    let red = Vec3::new(0.9, 0.1, 0.1);
+    let blue = Vec3::new(0.1, 0.2, 0.9);
+    pane(
+        &mut scene,
+        &[(8.4, 6.2), (15.7, 7.1), (15.1, 13.6), (9.2, 12.9)],
+        0.3,
+        red,
+        0.4,
+    );
+    pane(
+        &mut scene,
+        &[(2.3, 1.7), (21.6, 2.9), (20.8, 18.4), (3.1, 17.6)],
+        0.6,
+        blue,
+        0.6,
+    );
+    scene
+}
+
+#[test]
+fn priority_and_the_reference_composite_layered_panes_exactly_and_wboit_averages_them() {
+    let scene = layered_pair();
+    let red = Vec3::new(0.9, 0.1, 0.1);
+    let blue = Vec3::new(0.1, 0.2, 0.9);
+    let bg = Vec3::splat(0.5);
+    let reference = ReferenceOptions::DEFAULT;
+    for filter in [Filter::Box, Filter::Tent2] {
+        let exact = reference.exact(&scene, filter).expect("layered everywhere");
+        let truth = &exact.rendered.image;
+        // Inside both panes: red over blue over the background.
+        let both = 0.4 * red + 0.6 * (0.6 * blue + 0.4 * bg);
+        assert!(
+            (truth.get(12, 10) - both).abs().max_element() < 1e-6,
+            "{filter}"
+        );
+        let only_blue = 0.6 * blue + 0.4 * bg;
+        assert!(
+            (truth.get(4, 4) - only_blue).abs().max_element() < 1e-6,
+            "{filter}"
+        );
+        let priority = Method::Priority(Default::default());
+        let got = priority.render(&scene, filter).unwrap();
+        let e = errors(&got.image, truth).unwrap();
+        println!(
+            "layered pair, priority vs reference, {filter}: RMSE {:.2e}, max {:.2e}",
+            e.rmse, e.max_abs
+        );
+        assert!(e.max_abs < 1e-6, "priority {filter}: {e:?}");
+        assert_eq!(got.stats.transparent_as_opaque, 0);
+        // One layer is exact in weighted blending too; two are a weighted average.
+        let wboit = Method::Wboit(Default::default())
+            .render(&scene, filter)
+            .unwrap();
+        assert!((wboit.image.get(4, 4) - only_blue).abs().max_element() < 1e-6);
+        let e = errors(&wboit.image, truth).unwrap();
+        println!(
+            "layered pair, wboit vs reference, {filter}: RMSE {:.2e}, max {:.2e}",
+            e.rmse, e.max_abs
+        );
+        assert!(e.max_abs > 1e-2, "wboit {filter}: {e:?}");
+    }
+}
+
+/// The glass-stack scene, every method against the reference, and order independence.
+#[test]
+fn glass_stack_measures_priority_and_weighted_blending_against_exact_layering() {
+    let (w, h) = (64, 64);
+    let scene = support::screen("glass-stack", w, h);
+    assert!(scene.transparent_polygons() >= 6);
+    let filter = Filter::Box;
+    let reference = support::run(support::REFERENCE, &scene, filter);
+    let se = reference.stats.standard_error.unwrap_or(0.0);
+    let mut rmse = std::collections::BTreeMap::new();
+    for spec in ["point", "records", "priority", "wboit"] {
+        let got = support::run(spec, &scene, filter);
+        let e = errors(&got.image, &reference.image).unwrap().rmse;
+        println!(
+            "glass-stack 64x64 box, {spec} vs reference: RMSE {e:.3e} (transparent drawn opaque: {}; reference standard error {se:.1e})",
+            got.stats.transparent_as_opaque
+        );
+        rmse.insert(spec, e);
+    }
+    // Blending at all beats drawing the panes opaque, and the reference can tell.
+    assert!(rmse["priority"] < 0.5 * rmse["records"], "{rmse:?}");
+    assert!(rmse["wboit"] < 0.5 * rmse["records"], "{rmse:?}");
+    assert!(
+        se < 0.1 * rmse["priority"].min(rmse["wboit"]),
+        "{se} {rmse:?}"
+    );
+    // Priority and wboit are bit-identical under reversal and a shuffle; so is the
+    // reference under reversal.
+    let n = scene.polygons.len();
+    let reversed: Vec<usize> = (0..n).rev().collect();
+    let mut shuffled: Vec<usize> = (0..n).collect();
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    for k in (1..n).rev() {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        shuffled.swap(k, (rng % (k as u64 + 1)) as usize);
+    }
+    for spec in ["priority", "wboit"] {
+        let base = support::render(spec, &scene, filter);
+        for order in [&reversed, &shuffled] {
+            let other = support::render(spec, &support::permuted(&scene, order), filter);
+            assert_eq!(base.pixels, other.pixels, "{spec}");
+        }
+    }
+    let again = support::render(
+        support::REFERENCE,
+        &support::permuted(&scene, &reversed),
+        filter,
+    );
+    assert_eq!(reference.image.pixels, again.pixels);
 }

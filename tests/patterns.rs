@@ -9,7 +9,7 @@ use prefilter::geometry::clip::{intersect, is_convex, rect, signed_area, subtrac
 use prefilter::scene::patterns::{self, CHORD_ERROR_PX, Pattern};
 use prefilter::scene::{Mesh, Projection, Scene};
 
-const NAMES: [&str; 22] = [
+const NAMES: [&str; 23] = [
     "crow-parabolas",
     "slender-triangle",
     "picket-fence",
@@ -29,6 +29,7 @@ const NAMES: [&str; 22] = [
     "coplanar-decals",
     "horizontal-edge",
     "checker-horizon",
+    "glass-stack",
     "mesh-field",
     "faceted-field",
     "layers-20k",

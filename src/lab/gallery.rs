@@ -2,8 +2,8 @@
 //! depth-buffer cases of Crow's §"hidden surfaces" (`behind-edge`, `interpenetrating`,
 //! `cyclic-overlap`, `deep-stack`, `deep-overlap`), seams between shared edges
 //! (`tessellated-plane`), the slender triangle of Fig. 15, the small objects of Fig. 13, the
-//! picket fence past Nyquist and colour ramps across slender polygons (`gouraud-ramps`,
-//! shading) — on one page: a PNG of stacked contact sheets (one per scene, as in
+//! picket fence past Nyquist, colour ramps across slender polygons (`gouraud-ramps`,
+//! shading) and intersecting transparent panes (`glass-stack`) — on one page: a PNG of stacked contact sheets (one per scene, as in
 //! [`super::compare`]) and a markdown report with each method's error figures, plus the
 //! [continuity](super::continuity) figure of each method on the slender triangle.
 
@@ -37,6 +37,7 @@ pub const FAILURE_SCENES: &[&str] = &[
     "small-objects",
     "picket-fence",
     "gouraud-ramps",
+    "glass-stack",
 ];
 
 /// Image size of the gallery's renders.

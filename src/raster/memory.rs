@@ -78,6 +78,8 @@ impl Method {
             // The z-buffer pass and the image; tags and records come with the scene.
             Method::Records(_) => IMAGE + DEPTH_KEY,
             Method::Priority(_) => IMAGE,
+            // Priority's image of the opaque surfaces and their depth at each centre (f64).
+            Method::Wboit(_) => IMAGE + 8,
             // f64 values, the path and the standard error of every pixel, and the image.
             Method::Reference(_) => 24 + std::mem::size_of::<PixelPath>() as u64 + 8 + IMAGE,
         };

@@ -13,6 +13,7 @@ pub mod scanline;
 pub mod spec;
 pub mod supersample;
 pub mod ties;
+pub mod wboit;
 
 use std::time::Duration;
 
@@ -70,6 +71,9 @@ pub struct RenderStats {
     pub standard_error: Option<f64>,
     /// Free-form notes, e.g. which way the reference computed the image.
     pub notes: Vec<String>,
+    /// Bytes of the textures the scene's polygons use (texels and the prefiltered tables
+    /// built), part of `bytes` (every method that looks textures up).
+    pub texture_bytes: u64,
     /// Transparent polygons (opacity below 1) the method drew opaque, because it does not
     /// composite transparency (also said in `notes`).
     pub transparent_as_opaque: u64,
@@ -307,6 +311,9 @@ pub enum Method {
     Records(records::RecordsOptions),
     /// Depth priority: back to front, filtered coverage as alpha.
     Priority(priority::PriorityOptions),
+    /// Weighted blended order-independent transparency (McGuire & Bavoil 2013): opaque
+    /// surfaces by depth priority, transparent ones in one unsorted, weighted pass.
+    Wboit(wboit::WboitOptions),
     /// Ground truth: exact where layered, a dense stratified supersampler elsewhere.
     Reference(reference::ReferenceOptions),
 }
@@ -341,6 +348,12 @@ impl From<priority::PriorityOptions> for Method {
     }
 }
 
+impl From<wboit::WboitOptions> for Method {
+    fn from(o: wboit::WboitOptions) -> Self {
+        Method::Wboit(o)
+    }
+}
+
 impl From<reference::ReferenceOptions> for Method {
     fn from(o: reference::ReferenceOptions) -> Self {
         Method::Reference(o)
@@ -356,6 +369,7 @@ impl Method {
             Method::Reference(o) => o,
             Method::Records(o) => o,
             Method::Priority(o) => o,
+            Method::Wboit(o) => o,
         }
     }
 
@@ -404,6 +418,12 @@ impl Method {
                  their colour planes alone"
             ));
         }
+        let textures = scene.texture_bytes();
+        if textures > 0 {
+            let bytes = rendered.stats.bytes as usize + textures;
+            rendered.stats.set_bytes(bytes, scene.pixel_count());
+            rendered.stats.texture_bytes = textures as u64;
+        }
         let transparent = scene.transparent_polygons();
         if transparent > 0 && !self.composites_transparency() {
             rendered.stats.transparent_as_opaque = transparent as u64;
@@ -419,7 +439,10 @@ impl Method {
     /// Whether the method composites polygons of opacity below 1 over what lies behind them;
     /// the others draw them opaque, counted in [`RenderStats::transparent_as_opaque`].
     pub fn composites_transparency(&self) -> bool {
-        false
+        matches!(
+            self,
+            Method::Priority(_) | Method::Wboit(_) | Method::Reference(_)
+        )
     }
 
     /// [`Method::render`] with bands of `band_rows` pixel rows (at least 1) where the method
@@ -438,6 +461,7 @@ impl Method {
             Method::Scanline(o) => o.render_banded(scene, filter, band_rows),
             Method::Records(o) => o.render_banded(scene, filter, band_rows),
             Method::Priority(o) => o.render_banded(scene, filter, band_rows),
+            Method::Wboit(o) => o.render_banded(scene, filter, band_rows),
             Method::Reference(o) => o.render(scene, filter),
         })
     }

@@ -8,6 +8,10 @@
 //! ([`moments`](crate::coverage::moments)), exact for the affine colour planes; pixels whose
 //! footprint lies inside the polygon (`F = 1`, `M = 0`) and the other coverage modes take the
 //! colour at the pixel centre.
+//! Transparency: a polygon of opacity `α < 1` composites with `α·F` as alpha and `α·F·c_p`
+//! as colour — back-to-front blending, exact for layers that the sort puts in depth order at
+//! every pixel, wrong (like the opaque case) where transparent surfaces interpenetrate or
+//! their farthest vertices misorder them.
 //! Sort key: the polygon's farthest vertex depth, farthest first (Newell–Newell–Sancha's
 //! initial order, without their overlap tests); equal depths in the tie order
 //! ([`super::ties`]) reversed, so that the polygon in front at a tie is composited last.
@@ -144,8 +148,16 @@ impl PriorityOptions {
                     let mut own: BitVec = BitVec::repeat(false, pixels.len());
                     let mut marked: Vec<(DVec2, DVec2)> = Vec::new();
                     let (mut fragments, mut samples) = (0u64, 0u64);
+                    let mark = |a, b, on: bool, own: &mut BitVec| {
+                        segment_footprint_pixels(w, h, a, b, r, |k| {
+                            if owned.contains(&k) {
+                                own.set(k - first, on);
+                            }
+                        })
+                    };
                     for &k in polys {
                         let poly = &scene.polygons[k as usize];
+                        let alpha = f64::from(poly.alpha.clamp(0.0, 1.0));
                         // A textured polygon's weighted colour is `F` times its filtered
                         // texture at the pixel's centre, not the colour plane's integral.
                         let textured = |k: usize, f: f64, col: DVec3| match poly.textures {
@@ -157,73 +169,54 @@ impl PriorityOptions {
                             }
                         };
                         let points = poly.point_vec();
-                        let Some(tags) = &tags else {
-                            let all = |_| true;
-                            tile_shaded(
-                                &mut tiler,
-                                &coverage,
-                                &poly.color,
-                                &points,
-                                w,
-                                rows.clone(),
-                                all,
-                                |k, f, col| {
-                                    composite(&mut pixels[k - first], f, textured(k, f, col));
-                                    fragments += 1;
-                                },
-                            );
-                            continue;
-                        };
-                        // Pixels whose footprint this polygon's own tagged edges enter are
-                        // filtered.
                         marked.clear();
-                        let n = points.len();
-                        let mark = |a, b, on: bool, own: &mut BitVec| {
-                            segment_footprint_pixels(w, h, a, b, r, |k| {
-                                if owned.contains(&k) {
-                                    own.set(k - first, on);
+                        if let Some(tags) = &tags {
+                            // Pixels whose footprint this polygon's own tagged edges enter
+                            // are filtered; its other pixels are point-sampled.
+                            let n = points.len();
+                            for e in 0..n {
+                                if tags.edge(poly, e) {
+                                    let (a, b) = (points[e], points[(e + 1) % n]);
+                                    mark(a, b, true, &mut own);
+                                    marked.push((a, b));
                                 }
-                            })
-                        };
-                        for e in 0..n {
-                            if tags.edge(poly, e) {
-                                let (a, b) = (points[e], points[(e + 1) % n]);
-                                mark(a, b, true, &mut own);
-                                marked.push((a, b));
+                            }
+                            walk(poly, &lattice, |span| {
+                                if !rows.contains(&span.row) {
+                                    return;
+                                }
+                                for i in span.start..span.end {
+                                    let k = span.row as usize * w as usize + i as usize - first;
+                                    if !own[k] {
+                                        let c = poly.color_at(lattice.x(i), span.y, lookup);
+                                        composite(&mut pixels[k], alpha, alpha * c.as_dvec3());
+                                        samples += 1;
+                                    }
+                                }
+                            });
+                            if marked.is_empty() {
+                                continue;
                             }
                         }
-                        walk(poly, &lattice, |span| {
-                            if !rows.contains(&span.row) {
-                                return;
-                            }
-                            for i in span.start..span.end {
-                                let k = span.row as usize * w as usize + i as usize - first;
-                                if !own[k] {
-                                    pixels[k] = poly.color_at(lattice.x(i), span.y, lookup);
-                                    samples += 1;
-                                }
-                            }
-                        });
-                        if !marked.is_empty() {
-                            let owned = |k: usize| own[k - first];
-                            tile_shaded(
-                                &mut tiler,
-                                &coverage,
-                                &poly.color,
-                                &points,
-                                w,
-                                rows.clone(),
-                                owned,
-                                |k, f, col| {
-                                    composite(&mut pixels[k - first], f, textured(k, f, col));
-                                    fragments += 1;
-                                },
-                            );
-                            // Clear this polygon's marks for the next one, in time proportional
-                            // to its edges rather than the band.
-                            for &(a, b) in &marked {
-                                mark(a, b, false, &mut own);
-                            }
+                        let filtered = |k: usize| tags.is_none() || own[k - first];
+                        tile_shaded(
+                            &mut tiler,
+                            &coverage,
+                            &poly.color,
+                            &points,
+                            w,
+                            rows.clone(),
+                            filtered,
+                            |k, f, col| {
+                                let col = alpha * textured(k, f, col);
+                                composite(&mut pixels[k - first], alpha * f, col);
+                                fragments += 1;
+                            },
+                        );
+                        // Clear this polygon's marks for the next one, in time proportional
+                        // to its edges rather than the band.
+                        for &(a, b) in &marked {
+                            mark(a, b, false, &mut own);
                         }
                     }
                     (fragments, samples)
@@ -243,7 +236,8 @@ impl PriorityOptions {
     }
 }
 
-/// `c ← F·c_p + (1 − F)·c` for the polygon's filtered colour `F·c_p` (`col`) and coverage `f`.
+/// `c ← F·c_p + (1 − F)·c` for the polygon's filtered colour `F·c_p` (`col`) and coverage `f`
+/// (both already times the polygon's opacity).
 #[inline]
 fn composite(px: &mut crate::scene::Rgb, f: f64, col: DVec3) {
     *px = (col + px.as_dvec3() * (1.0 - f)).as_vec3();
@@ -254,7 +248,7 @@ fn composite(px: &mut crate::scene::Rgb, f: f64, col: DVec3) {
 /// in scan order (Crow's tiler, Fig. 12). `F·c_p` is the colour integrated over the
 /// coverage, `c_p(c)·F + ∇c_p·M`, when `coverage` is exact; else the centre colour times `F`.
 #[allow(clippy::too_many_arguments)]
-fn tile_shaded(
+pub(super) fn tile_shaded(
     tiler: &mut FilterTiler,
     coverage: &Coverage,
     color: &ColorPlane,

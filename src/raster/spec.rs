@@ -1,6 +1,6 @@
 //! Method specs: the text form of a [`Method`] with its knobs, used by `--method`, `--methods`
 //! and sweep grids, e.g. `point`, `supersample/jittered:8/weights=pattern`, `scanline/64`,
-//! `records/k=4/mask=64/depth=center`, `priority/adjacency`, `reference/samples=1024`.
+//! `records/k=4/mask=64/depth=center`, `priority/adjacency`, `wboit`, `reference/samples=1024`.
 //!
 //! Grammar: `NAME` then `/`-separated options, each `key=value` or a bare value for the
 //! method's main knob; a knob given twice is refused. [`Method::spec`] prints the canonical
@@ -19,6 +19,7 @@ use super::records::RecordsOptions;
 use super::reference::ReferenceOptions;
 use super::scanline::ScanlineOptions;
 use super::supersample::{DownFilter, MAX_GRID, SamplePattern, SupersampleOptions};
+use super::wboit::WboitOptions;
 use crate::coverage::CoverageMode;
 
 /// `N` of `supersample/grid:N` and `jittered:N`.
@@ -69,7 +70,7 @@ pub struct KnobError {
 }
 
 /// The method names, for help texts.
-pub const METHOD_NAMES: &str = "point, supersample, records, priority, scanline, reference";
+pub const METHOD_NAMES: &str = "point, supersample, records, priority, wboit, scanline, reference";
 
 /// `on`/`off` (also `true`/`false`).
 fn parse_switch(spec: &str, key: &str, v: &str) -> Result<bool, SpecError> {
@@ -167,6 +168,7 @@ impl Method {
                 within("records", "budget", o.budget, &BUDGET_RANGE)
             }
             Method::Priority(o) => coverage("priority", o.coverage),
+            Method::Wboit(o) => coverage("wboit", o.coverage),
             Method::Reference(o) => {
                 let samples = o.samples_per_pixel;
                 within("reference", "samples", samples, &REFERENCE_SAMPLES_RANGE)?;
@@ -302,6 +304,16 @@ fn parse(spec: &str) -> Result<Method, SpecError> {
             }
             Ok(Method::Priority(o))
         }
+        "wboit" => {
+            let mut o = WboitOptions::DEFAULT;
+            for (k, v) in options {
+                match k {
+                    Some("coverage") => o.coverage = parse_value(spec, "coverage", v)?,
+                    _ => return Err(unknown(k, v)),
+                }
+            }
+            Ok(Method::Wboit(o))
+        }
         "reference" => {
             let mut o = ReferenceOptions::DEFAULT;
             for (k, v) in options {
@@ -349,6 +361,7 @@ impl Method {
                 switch(o.adjacency),
                 o.coverage
             ),
+            Method::Wboit(o) => format!("wboit/coverage={}", o.coverage),
             Method::Reference(o) => format!(
                 "reference/mode={}/samples={}/replicas={}",
                 o.mode, o.samples_per_pixel, o.replicas
@@ -381,6 +394,8 @@ mod tests {
             "records/crease=0.001",
             "priority",
             "priority/adjacency",
+            "wboit",
+            "wboit/coverage=table:64:4",
         ] {
             let m: Method = s.parse().unwrap();
             assert_eq!(m.spec().parse::<Method>().unwrap(), m, "{s}");

@@ -233,6 +233,17 @@ impl Texture {
             + self.mip.get().map_or(0, mip::MipChain::bytes)
     }
 
+    /// Bytes a lookup by `filter` reads: the texels, and the summed-area table (`sat`) or the
+    /// mip pyramid (`mip`) where it has been built.
+    pub fn bytes_for(&self, filter: TextureFilter) -> usize {
+        std::mem::size_of_val(self.texels.as_slice())
+            + match filter {
+                TextureFilter::Sat => self.sat.get().map_or(0, sat::SummedArea::bytes),
+                TextureFilter::Mip => self.mip.get().map_or(0, mip::MipChain::bytes),
+                TextureFilter::Bilinear | TextureFilter::Nearest => 0,
+            }
+    }
+
     /// The texel shown at index `(i, j)` of the extended (wrapped) image.
     #[inline]
     pub fn texel(&self, i: i64, j: i64) -> Vec4 {

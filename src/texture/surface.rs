@@ -20,7 +20,7 @@ use glam::{DVec2, Vec3, Vec4};
 
 use super::{Footprint, Texture, TextureFilter};
 use crate::filter::Filter;
-use crate::geometry::{Plane, ScreenPolygon};
+use crate::geometry::{Plane, ScreenPolygon, ScreenScene};
 use crate::scene::Rgb;
 
 /// Most strips [`TextureFilter::Sat`] cuts a pixel's footprint into.
@@ -178,6 +178,25 @@ impl SurfaceTextures {
     /// Every texture map.
     pub fn maps(&self) -> impl Iterator<Item = &TextureMap> {
         self.base.iter().chain(self.emission.iter())
+    }
+}
+
+impl ScreenScene {
+    /// Bytes held by the textures the polygons use (each texture once): texels and the
+    /// prefiltered table their lookup reads, once built ([`Texture::bytes_for`]).
+    pub fn texture_bytes(&self) -> usize {
+        let mut seen: Vec<*const Texture> = Vec::new();
+        let mut bytes = 0;
+        for t in self.polygons.iter().filter_map(|p| p.textures.as_deref()) {
+            for m in t.maps() {
+                let ptr = Arc::as_ptr(&m.texture);
+                if !seen.contains(&ptr) {
+                    seen.push(ptr);
+                    bytes += m.texture.bytes_for(t.filter);
+                }
+            }
+        }
+        bytes
     }
 }
 

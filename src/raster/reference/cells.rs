@@ -38,13 +38,11 @@ impl Prepared<'_> {
                 .then_with(|| self.tie(clipped[a].index, clipped[b].index))
         });
         let r = self.radius;
-        let mut uncovered = vec![clip::rect(
-            center.x - r,
-            center.y - r,
-            center.x + r,
-            center.y + r,
-        )];
-        let mut next: Vec<Vec<DVec2>> = Vec::new();
+        // Each piece with the transmittance of the transparent layers in front of it
+        // (`super::transparency`); 1 everywhere without transparency.
+        let footprint = clip::rect(center.x - r, center.y - r, center.x + r, center.y + r);
+        let mut uncovered: Vec<(Vec<DVec2>, f64)> = vec![(footprint, 1.0)];
+        let mut next: Vec<(Vec<DVec2>, f64)> = Vec::new();
         let mut total_weight = 0.0;
         let mut color = DVec3::ZERO;
         let mut cluster: Vec<usize> = Vec::new();
@@ -70,25 +68,32 @@ impl Prepared<'_> {
             for &k in &cluster {
                 let ck = &clipped[k];
                 let poly = &self.scene.polygons[ck.index];
+                let alpha = f64::from(poly.alpha.clamp(0.0, 1.0));
                 next.clear();
-                for piece in uncovered.drain(..) {
+                for (piece, transmittance) in uncovered.drain(..) {
                     // Boxes only: after many cuts a piece may have edges too short to give a
                     // separating axis a reliable direction, and clipping needs none.
                     let (lo, hi) = point_bounds(&piece);
                     if !boxes_overlap(lo, hi, ck.lo, ck.hi) {
-                        next.push(piece);
+                        next.push((piece, transmittance));
                         continue;
                     }
                     let visible = clip::intersect(&piece, &ck.pts);
                     if clip::signed_area(&visible) > self.area_epsilon {
                         let m = self.moments(&visible, center);
-                        total_weight += m.x;
-                        color += color_integral(poly, center, m);
+                        // Exact (× 1) for opaque layers in front of nothing transparent.
+                        let absorbed = transmittance * alpha;
+                        total_weight += absorbed * m.x;
+                        color += absorbed * color_integral(poly, center, m);
+                        if alpha < 1.0 {
+                            next.push((visible, transmittance * (1.0 - alpha)));
+                        }
                     }
                     next.extend(
                         clip::subtract(&piece, &ck.pts)
                             .into_iter()
-                            .filter(|p| clip::signed_area(p) > self.area_epsilon),
+                            .filter(|p| clip::signed_area(p) > self.area_epsilon)
+                            .map(|p| (p, transmittance)),
                     );
                 }
                 std::mem::swap(&mut uncovered, &mut next);

@@ -40,6 +40,9 @@
 //!   weighted by `h(dx) h(dy)`; the estimate is normalized by the sum of weights. `R`
 //!   independent replicas give the pixel value (their mean) and its standard error.
 //!
+//! Transparent polygons (opacity below 1) are composited front to back in depth order by both
+//! paths ([`transparency`]).
+//!
 //! Nothing is clamped: a Mitchell kernel can leave `[0, 1]`, and so does the reference.
 //!
 //! Polygons are binned into 16 × 16-pixel tiles by their footprint-dilated bounds, and rows
@@ -52,6 +55,7 @@ mod cells;
 mod layering;
 mod quadrature;
 mod sampler;
+mod transparency;
 mod types;
 
 use std::cmp::Ordering;

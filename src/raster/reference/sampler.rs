@@ -13,9 +13,9 @@ use super::{Counts, Prepared, as_dvec3};
 /// A polygon the supersampler looks at: its nearest depth over the footprint, the rounding
 /// that depth may carry, and its index (= id).
 pub(super) struct Candidate {
-    nearest: f64,
-    margin: f64,
-    index: usize,
+    pub(super) nearest: f64,
+    pub(super) margin: f64,
+    pub(super) index: usize,
 }
 use crate::rng::SplitMix64;
 use crate::texture::surface::Lookup;
@@ -35,6 +35,9 @@ impl Prepared<'_> {
         let step = 2.0 * r / g as f64;
         let corner = center - DVec2::splat(r);
         let background = as_dvec3(self.scene.background);
+        let transparent = candidates
+            .iter()
+            .any(|c| self.scene.polygons[c.index].alpha < 1.0);
         let mut estimates = Vec::with_capacity(replicas as usize);
         for rep in 0..replicas {
             let mut rng = sample_stream(self.options.seed, pixel_index, rep as u64);
@@ -51,7 +54,11 @@ impl Prepared<'_> {
                     if w == 0.0 {
                         continue;
                     }
-                    sum += w * self.nearest_color(candidates, p).unwrap_or(background);
+                    sum += w * if transparent {
+                        self.composited_color(candidates, p, background)
+                    } else {
+                        self.nearest_color(candidates, p).unwrap_or(background)
+                    };
                     weight += w;
                 }
             }
@@ -119,14 +126,18 @@ impl Prepared<'_> {
                 best = Some((z, k));
             }
         }
-        best.map(|(_, k)| {
-            let poly = &self.scene.polygons[k];
-            if poly.textures.is_some() {
-                return poly.color_at(p.x, p.y, Lookup::Exact).as_dvec3();
-            }
-            let c = &poly.color;
-            DVec3::new(c.r.at(p.x, p.y), c.g.at(p.x, p.y), c.b.at(p.x, p.y))
-        })
+        best.map(|(_, k)| self.color_at_sample(k, p))
+    }
+
+    /// The colour of polygon `k` at `p`: its colour plane in `f64`, or its texture's
+    /// continuous reconstruction.
+    pub(super) fn color_at_sample(&self, k: usize, p: DVec2) -> DVec3 {
+        let poly = &self.scene.polygons[k];
+        if poly.textures.is_some() {
+            return poly.color_at(p.x, p.y, Lookup::Exact).as_dvec3();
+        }
+        let c = &poly.color;
+        DVec3::new(c.r.at(p.x, p.y), c.g.at(p.x, p.y), c.b.at(p.x, p.y))
     }
 }
 

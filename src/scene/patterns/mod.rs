@@ -22,6 +22,7 @@ pub mod crow;
 pub mod cube;
 pub mod edges;
 pub mod fields;
+pub mod glass;
 pub mod radial;
 pub mod ramps;
 pub mod stress;
@@ -175,6 +176,14 @@ static PATTERNS: &[Pattern] = &[
                   texture minification, a point lookup aliases into moiré; t walks forward",
         default_size: (256, 128),
         build: checker::checker_horizon,
+    },
+    Pattern {
+        name: "glass-stack",
+        summary: "transparent panes over an opaque bar: two tilted panes crossing each other, \
+                  a triangle through both, coplanar panes tied, one in front; t moves the \
+                  front one",
+        default_size: (128, 128),
+        build: glass::glass_stack,
     },
     Pattern {
         name: "mesh-field",
