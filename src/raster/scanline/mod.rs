@@ -18,6 +18,9 @@
 //!    `∫ (c₀ + c₁ u) h(u) du = c₀ ΔS + c₁ ΔM`, exact along the line. Under the box kernel,
 //!    whose footprint is the pixel, that is the length of the segment's part within the pixel
 //!    times the colour at the part's midpoint ([`splat_box_line`]: no kernel integrals).
+//!    A textured polygon's colour per weight is then shaded by its textures at the pixel
+//!    centre, each map filtered over the kernel's footprint ([`Lookup::for_filter`]), as the
+//!    prefiltering methods take a texture.
 //!
 //! **Parallel bands** ([`super::bands`]). The output rows are cut into bands of [`BAND_ROWS`]
 //! rows, drawn in parallel. A band sweeps every sub-scanline whose footprint reaches its rows
@@ -49,6 +52,7 @@ use crate::geometry::floor::{ceil_i64, floor_i64};
 use crate::geometry::polygon::PlaneRow;
 use crate::geometry::{ScreenPolygon, ScreenScene};
 use crate::imaging::LinearImage;
+use crate::texture::surface::Lookup;
 
 /// Options of the scanline method.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -200,6 +204,7 @@ impl ScanlineOptions {
         };
         let polys = &scene.polygons;
         let integrals = LineIntegrals::new(filter);
+        let lookup = Lookup::for_filter(filter);
         let band_rows = acc.row0..acc.row0 + acc.sums.len() / acc.width.max(1);
         let mut next_poly = 0;
         let mut visibility = V::default();
@@ -248,9 +253,9 @@ impl ScanlineOptions {
                     .map(|&(j, wy)| ((j - acc.row0) * acc.width, wy)),
             );
             if filter == Filter::Box {
-                splat_box_line(acc, polys, &segments, y, &row_offsets);
+                splat_box_line(acc, polys, &segments, y, lookup, &row_offsets);
             } else {
-                splat_line(acc, &integrals, polys, &segments, y, &row_offsets);
+                splat_line(acc, &integrals, polys, &segments, y, lookup, &row_offsets);
             }
         }
         segment_count
@@ -309,13 +314,15 @@ impl EndCache {
 /// pixel whose footprint a segment reaches gets `wy · (c(cx) ΔS + c₁ ΔM)` of colour and
 /// `wy · ΔS` of weight, for each of the rows `(offset, wy)` (`offset`: the row's first pixel
 /// in the band). `S` and `M`, and the pixels whose footprint holds a point, are taken once at
-/// each point where two segments meet.
+/// each point where two segments meet. Textured polygons are shaded by `lookup`
+/// ([`add_textured_to_rows`]).
 fn splat_line(
     acc: &mut Accumulator,
     integrals: &LineIntegrals,
     polys: &[ScreenPolygon],
     segments: &[Segment],
     y: f64,
+    lookup: Lookup,
     rows: &[(usize, f64)],
 ) {
     let r = integrals.radius();
@@ -339,7 +346,9 @@ fn splat_line(
         let i1 = b1.min(end).max(i0);
         let whole0 = b0.max(i0).min(i1);
         let whole1 = a1.max(whole0).min(i1);
-        let c = &polys[seg.poly].color;
+        let poly = &polys[seg.poly];
+        let c = &poly.color;
+        let tex = poly.textures.is_some();
         let colour = Colour {
             planes: [c.r.along_row(y), c.g.along_row(y), c.b.along_row(y)],
             slope: [c.r.a, c.g.a, c.b.a],
@@ -364,11 +373,22 @@ fn splat_line(
             };
             let (ws, wm) = (s1 - s0, m1 - m0);
             if ws != 0.0 || wm != 0.0 {
-                add_to_rows(acc, rows, i as usize, colour.weighted(cx, ws, wm));
+                let v = colour.weighted(cx, ws, wm);
+                if tex {
+                    add_textured_to_rows(acc, rows, i as usize, v, (poly, cx, lookup));
+                } else {
+                    add_to_rows(acc, rows, i as usize, v);
+                }
             }
         }
         for i in whole0..whole1 {
-            add_to_rows(acc, rows, i as usize, colour.whole(i as f64 + 0.5));
+            let cx = i as f64 + 0.5;
+            let v = colour.whole(cx);
+            if tex {
+                add_textured_to_rows(acc, rows, i as usize, v, (poly, cx, lookup));
+            } else {
+                add_to_rows(acc, rows, i as usize, v);
+            }
         }
     }
 }
@@ -377,12 +397,14 @@ fn splat_line(
 /// whose footprint is the pixel `[i, i + 1]` and lies in one row: every pixel a segment meets
 /// gets `wy · (c(m) ℓ, ℓ)` for the length `ℓ` of the segment within it and the midpoint `m`
 /// of that part — the integral of the affine colour over it, without kernel integrals — and
-/// a pixel it covers whole `wy · (c(cx), 1)`, as in [`splat_line`].
+/// a pixel it covers whole `wy · (c(cx), 1)`, and textured polygons are shaded, as in
+/// [`splat_line`].
 fn splat_box_line(
     acc: &mut Accumulator,
     polys: &[ScreenPolygon],
     segments: &[Segment],
     y: f64,
+    lookup: Lookup,
     rows: &[(usize, f64)],
 ) {
     let last_pixel = acc.width as i64 - 1;
@@ -392,7 +414,9 @@ fn splat_box_line(
         if first > last {
             continue;
         }
-        let c = &polys[seg.poly].color;
+        let poly = &polys[seg.poly];
+        let c = &poly.color;
+        let tex = poly.textures.is_some();
         let planes = [c.r.along_row(y), c.g.along_row(y), c.b.along_row(y)];
         for i in first..=last {
             let (left, right) = (i as f64, (i + 1) as f64);
@@ -410,8 +434,40 @@ fn splat_box_line(
                     len,
                 ]
             };
-            add_to_rows(acc, rows, i as usize, v);
+            if tex {
+                add_textured_to_rows(acc, rows, i as usize, v, (poly, i as f64 + 0.5, lookup));
+            } else {
+                add_to_rows(acc, rows, i as usize, v);
+            }
         }
+    }
+}
+
+/// [`add_to_rows`] for a textured polygon `poly`: in each row, `v` — a weighted colour and its
+/// weight `(∫ c·w, ∫ w)` from the polygon's colour plane — has its colour per weight shaded by
+/// the textures at the pixel's centre `(cx, row centre)` by `lookup` (`plane · base +
+/// emissive · emission`) and is weighted again. No weight, no colour.
+#[inline(never)]
+fn add_textured_to_rows(
+    acc: &mut Accumulator,
+    rows: &[(usize, f64)],
+    i: usize,
+    v: [f64; 4],
+    (poly, cx, lookup): (&ScreenPolygon, f64, Lookup),
+) {
+    let w = v[3];
+    if w == 0.0 {
+        return;
+    }
+    let plane = glam::Vec3::new((v[0] / w) as f32, (v[1] / w) as f32, (v[2] / w) as f32);
+    for &(offset, wy) in rows {
+        let cy = (acc.row0 + offset / acc.width) as f64 + 0.5;
+        let c = poly.textured(plane, cx, cy, lookup).as_dvec3();
+        add_weighted(
+            &mut acc.sums[offset + i],
+            wy,
+            [c.x * w, c.y * w, c.z * w, w],
+        );
     }
 }
 
