@@ -5,11 +5,12 @@
 //! the box filter, projection done once outside the timing. Methods: point, supersample/4
 //! (4×4 grid, kernel down-filter), records (defaults), scanline (16 sub-scanlines), priority.
 //!
-//! Stages of records (`records-stages/<scene>/<phase>`) are timed from the
-//! [`RenderStats::phases`](prefilter::raster::RenderStats) of each render (criterion's
-//! `iter_custom`): tag+samples (tagging and the z-buffer pass, concurrently), cull, count,
-//! draw (fragments) and resolve, on `mesh-field`, `faceted-field`, `layers-20k` and the
-//! Crow pattern at 1024².
+//! Stages of records (`records-stages/<scene>/<stage>`) are timed from the
+//! [`RenderStats`](prefilter::raster::RenderStats) of each render (criterion's
+//! `iter_custom`): the wall-time phases tag+samples (tagging and the z-buffer pass,
+//! concurrently), setup and bands, and the bands' stages walk, select, draw (fragments' `F`)
+//! and resolve (CPU time summed over the parallel bands), on `mesh-field`, `faceted-field`,
+//! `layers-20k` and the Crow pattern at 1024².
 //!
 //! Scenes are projected with their adjacent-polygon list prepared once
 //! (`project_prepared`), as the CLI and the lab render them; `prepare/<scene>` times that
@@ -39,8 +40,16 @@ const SCENES: [(&str, u32, u32); 5] = [
 
 const METHODS: [&str; 5] = ["point", "supersample/4", "records", "scanline", "priority"];
 
-/// Phases of the records method.
-const RECORD_PHASES: [&str; 5] = ["tag+samples", "cull", "count", "draw", "resolve"];
+/// Phases and band stages of the records method.
+const RECORD_PHASES: [&str; 7] = [
+    "tag+samples",
+    "setup",
+    "bands",
+    "walk",
+    "select",
+    "draw",
+    "resolve",
+];
 
 /// The scene projected with its adjacent-polygon list prepared, as the CLI and the lab do:
 /// every iteration reuses it.
@@ -89,6 +98,7 @@ fn record_stages(c: &mut Criterion) {
                             r.stats
                                 .phases
                                 .iter()
+                                .chain(&r.stats.stages)
                                 .filter(|p| p.name == phase)
                                 .map(|p| p.time)
                                 .sum::<Duration>()

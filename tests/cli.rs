@@ -123,10 +123,7 @@ fn stats_json_lists_the_phases() {
         })
         .collect();
     // `prepare` first: the scene's adjacent-polygon list, built once per scene.
-    assert_eq!(
-        phases,
-        ["prepare", "tag+samples", "cull", "count", "draw", "resolve"]
-    );
+    assert_eq!(phases, ["prepare", "tag+samples", "setup", "bands"]);
     assert!(json["tagged_pixels"].as_u64().unwrap() > 0, "{json}");
     assert!(json["fragments"].as_u64().unwrap() > 0, "{json}");
     assert!(json["bytes"].as_u64().unwrap() > 0, "{json}");

@@ -244,12 +244,12 @@ fn record_at(
     f: Filter,
     c: DVec2,
 ) -> (
-    Vec<prefilter::raster::records::fragment::Fragment>,
+    Vec<prefilter::raster::records::fragment::Layer>,
     Vec<prefilter::raster::records::geometry::FragmentGeometry>,
     Vec<f64>,
 ) {
     use prefilter::coverage::exact::coverage;
-    use prefilter::raster::records::fragment::Fragment;
+    use prefilter::raster::records::fragment::Layer;
     use prefilter::raster::records::geometry::{FragmentGeometry, edge_planes};
     let (mut frags, mut geos, mut exact_f) = (vec![], vec![], vec![]);
     for &k in order {
@@ -259,12 +259,11 @@ fn record_at(
         if cov == 0.0 {
             continue;
         }
-        frags.push(Fragment {
+        frags.push(Layer {
             depth: p.depth.c as f32,
-            tie: k as u64,
             coverage: cov as f32,
             color: p.color.at(c.x, c.y),
-            ..Fragment::default()
+            ..Layer::default()
         });
         geos.push(FragmentGeometry::new(
             &pts,
@@ -514,7 +513,7 @@ fn cost_of_geometry_against_masks() {
             let g = best("records/resolve=geometry");
             let phase = |r: &prefilter::raster::Rendered| {
                 r.stats
-                    .phases
+                    .stages
                     .iter()
                     .find(|p| p.name == "resolve")
                     .map_or(0.0, |p| p.time.as_secs_f64() * 1e3)

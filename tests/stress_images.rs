@@ -14,8 +14,8 @@
 //!   alone. The interpenetration search counts the copies as duplicates and searches the quad
 //!   once (its linear time is measured in `docs/performance.md`, not asserted).
 //!
-//! The ignored tests hold the records' tail to the same energy and images; each says what it
-//! measures today.
+//! Where the records overflow `K`, their tail is held to the same images: the tiny
+//! triangles' weighted area, the copies drawn as one.
 
 use glam::{DVec2, Vec3};
 use prefilter::filter::Filter;
@@ -129,8 +129,6 @@ fn a_field_of_tiny_triangles_keeps_its_weighted_area_where_records_hold_every_fr
 }
 
 #[test]
-#[ignore = "the records' tail drops fragments smaller than a mask sample (box: default −37 %, \
-            k=2 −52 %; tent2 −52 %, −55 %); run with --ignored"]
 fn a_field_of_tiny_triangles_deeper_than_k_keeps_its_weighted_area() {
     // Where the records overflow, the tail must keep each folded fragment's exact F: energy
     // within 1e-3 for every spec, K = 2 included.
@@ -287,9 +285,6 @@ fn the_reference_puts_the_copy_the_tie_policy_puts_in_front() {
 }
 
 #[test]
-#[ignore = "the records' tail adds the folded copies' coverage on top of the kept ones \
-            (8 or more copies: a corner pixel of the quad 0.90 instead of 0.26); run with \
-            --ignored"]
 fn duplicates_overflowing_the_records_draw_as_one_copy() {
     let copies = 2_000;
     let scene = instanced_mesh(copies);

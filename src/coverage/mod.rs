@@ -138,7 +138,7 @@ pub const MAX_SUBSCANLINES: u32 = 4096;
 pub const MAX_TABLE_ENTRIES: usize = 1 << 24;
 
 /// A coverage mode that cannot be parsed or built.
-#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+#[derive(Clone, Debug, thiserror::Error, PartialEq, Eq)]
 pub enum CoverageModeError {
     #[error(
         "unknown coverage mode `{0}` (expected exact, table[:N[:n]] or mask[:B], e.g. table:256:4, mask:256)"

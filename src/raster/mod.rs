@@ -64,9 +64,18 @@ pub struct RenderStats {
     pub bytes: u64,
     /// `bytes / (width · height)`.
     pub bytes_per_pixel: f64,
-    /// Bytes of the record store alone, part of `bytes` (records: per-record state, fragment
-    /// slots and tails) — what follows the tagged pixels.
+    /// Bytes of the record store alone, part of `bytes` (records: the candidates, fragment
+    /// slots and tails of the bands in flight, one per thread) — what follows the tagged
+    /// pixels.
     pub record_bytes: u64,
+    /// The bound the method states for `bytes` on this scene (records: see
+    /// `raster::records`); zero where a method states none.
+    pub bytes_bound: u64,
+    /// Bands that ran in bounded mode (records: their candidates outgrew the budget).
+    pub bounded_bands: u64,
+    /// CPU time per stage summed over the parallel bands (records: walk, select, draw,
+    /// resolve), beside the wall-time `phases`.
+    pub stages: Vec<Phase>,
     /// Standard error of a stochastic estimate, where the method makes one (reference).
     pub standard_error: Option<f64>,
     /// Free-form notes, e.g. which way the reference computed the image.

@@ -1,56 +1,90 @@
-//! A fragment: what one polygon leaves at one tagged pixel (DESIGN §7, "Draw") — its depth
-//! (at the centre, plus the plane's slopes when planes are kept), its colour, its filtered
-//! coverage `F` (§5), whether it covers the whole footprint, and the ids that the resolve
-//! uses. Its sub-sample mask lives beside it in the store's mask pool.
+//! A fragment: what one polygon leaves at one tagged pixel (DESIGN §7, "Draw"), in the two
+//! forms the records method holds it.
+//!
+//! - [`Fragment`] is what a record stores: only what is the fragment's own — its depth at the
+//!   pixel centre, its filtered coverage `F` (§5), its polygon (the index of the polygon's
+//!   [setup](super::setup)) and flags — 16 bytes. Everything that belongs to the polygon
+//!   (depth slopes, tie key, colour plane, surface, edges) is read from the setup, once per
+//!   polygon for the whole image. (The filtered first moments `M = ∫H·(p − c)` that exact
+//!   shading needs are the fragment's own too: two more `f32`, 24 bytes.)
+//! - [`Layer`] is what the resolve reads: a kept fragment with the polygon's data filled in
+//!   at the record's pixel, built in the resolve's scratch for one record at a time.
+//!
+//! Also the order of fragments in a record and the tail's order-independent sums.
 
 use glam::Vec3;
 
 use crate::ordered::ordered_bits;
 
-/// One polygon's contribution to one record.
+/// The polygon contains the whole filter footprint (`F` is the kernel's full weight).
+pub const FULL: u32 = 1;
+
+/// One polygon's contribution to one record, as stored.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Fragment {
+    /// Depth at the pixel centre.
+    pub depth: f32,
+    /// Filtered coverage `F` of the polygon at this pixel.
+    pub coverage: f32,
+    /// The polygon's setup ([`super::setup::Setups`]).
+    pub setup: u32,
+    /// [`FULL`] or nothing.
+    pub flags: u32,
+}
+
+impl Fragment {
+    /// Whether the polygon contains the whole footprint.
+    #[inline]
+    pub fn is_full(&self) -> bool {
+        self.flags & FULL != 0
+    }
+}
+
+/// A kept fragment as the resolve reads it: its own depth and `F`, and its polygon's depth
+/// slopes, colour at the pixel centre and surface.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Layer {
     /// Depth at the pixel centre.
     pub depth: f32,
     /// Depth slopes per pixel in x and y (zero when only the centre depth is kept).
     pub dz_dx: f32,
     pub dz_dy: f32,
-    /// Order key for equal depths, derived from the polygon's own data (DESIGN §1, "Ties").
-    pub tie: u64,
     /// Linear colour at the pixel centre.
     pub color: Vec3,
     /// Filtered coverage `F` of the polygon at this pixel.
     pub coverage: f32,
-    /// The polygon contains the whole filter footprint (`F` is the kernel's full weight).
+    /// The polygon contains the whole filter footprint.
     pub full: bool,
-    /// Surface (mesh) and polygon ids.
+    /// Surface (mesh) id.
     pub surface: u32,
-    pub polygon: u32,
 }
 
-/// Total order of fragments in a record: nearer first, ties by the polygon-derived key.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub struct OrderKey(u32, u64);
-
-impl OrderKey {
-    /// The key of a fragment of depth `depth` and tie key `tie`.
-    #[inline]
-    pub fn new(depth: f32, tie: u64) -> Self {
-        OrderKey(ordered_bits(depth), tie)
-    }
-}
-
-impl Fragment {
-    /// The record's sort key.
-    #[inline]
-    pub fn order(&self) -> OrderKey {
-        OrderKey::new(self.depth, self.tie)
-    }
-
+impl Layer {
     /// Depth at offset `(dx, dy)` from the pixel centre.
     #[inline]
     pub fn depth_at(&self, dx: f32, dy: f32) -> f32 {
-        self.depth + self.dz_dx * dx + self.dz_dy * dy
+        depth_at(self.depth, [self.dz_dx, self.dz_dy], dx, dy)
+    }
+}
+
+/// The depth `depth + dz · (dx, dy)` of a plane with centre depth `depth` and slopes `dz`, at
+/// offset `(dx, dy)` from the centre — one expression for the resolve and the tail, so that
+/// both see the same bits.
+#[inline]
+pub fn depth_at(depth: f32, dz: [f32; 2], dx: f32, dy: f32) -> f32 {
+    depth + dz[0] * dx + dz[1] * dy
+}
+
+/// Total order of fragments in a record: nearer first, at equal depth first in the tie order
+/// ([`crate::raster::ties`], as the polygon's place in it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct OrderKey(u32, u32);
+
+impl OrderKey {
+    /// The key of a fragment of depth `depth` whose polygon has place `tie` in the tie order.
+    #[inline]
+    pub fn new(depth: f32, tie: u32) -> Self {
+        OrderKey(ordered_bits(depth), tie)
     }
 }
 
@@ -87,5 +121,10 @@ mod tests {
         terms.iter().rev().for_each(|&t| b.add(t));
         assert_eq!(a, b);
         assert!((a.value() - terms.iter().sum::<f64>()).abs() < 1e-8);
+    }
+
+    #[test]
+    fn a_fragment_is_16_bytes() {
+        assert_eq!(std::mem::size_of::<Fragment>(), 16);
     }
 }

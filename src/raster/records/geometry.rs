@@ -1,5 +1,5 @@
 //! Geometric fragments and the exact resolve (`resolve=geometry`, DESIGN §7 "Geometric
-//! fragments"; issue 8): visibility inside a record by clipping instead of counting mask bits.
+//! fragments"): visibility inside a record by clipping instead of counting mask bits.
 //!
 //! **Fragments keep their edges.** For a convex polygon `P` and the filter footprint
 //! `Φ = [cx − r, cx + r]²`, `P ∩ Φ = Φ ∩ ⋂ H_e` over the edges `e` of `P` that meet the open
@@ -49,16 +49,12 @@
 //! mask-only fragment) the record falls back to the mask resolve ([`super::resolve`]) and the
 //! render counts it in `RenderStats::resolve_fallbacks`.
 //!
-//! **The tail** (fragments beyond `K`) has masks only. It resolves after the geometric part by
-//! the mask rule — its `F` times the weighted fraction of its OR-ed mask that no kept
-//! fragment's mask covers — capped at the weight the kept fragments left over, so the visible
-//! weights never exceed the footprint's. The background takes what remains, `1 − Σ`.
+//! **The tail** (fragments beyond `K`) and the background take what the kept fragments leave
+//! ([`super::tail`], [`super::band`]).
 
-use glam::{DVec2, Vec3};
+use glam::DVec2;
 
-use super::fragment::Fragment;
-use super::resolve::SampleWeights;
-use super::store::Tail;
+use super::fragment::Layer;
 use crate::coverage::exact;
 use crate::filter::Filter;
 use crate::geometry::Plane;
@@ -88,17 +84,23 @@ const NO_PLANE: HalfPlane = HalfPlane {
 /// the endpoints in lexicographic order and flipped when the edge runs the other way, so that
 /// a shared edge gives exact negations from its two polygons.
 pub fn edge_planes(points: &[DVec2]) -> Vec<HalfPlane> {
+    let mut planes = Vec::with_capacity(points.len());
+    edge_planes_into(points, &mut planes);
+    planes
+}
+
+/// [`edge_planes`] into `out` (cleared first).
+pub fn edge_planes_into(points: &[DVec2], out: &mut Vec<HalfPlane>) {
     let n = points.len();
-    (0..n)
-        .map(|i| {
-            let (a, b) = (points[i], points[(i + 1) % n]);
-            if (a.x, a.y) <= (b.x, b.y) {
-                HalfPlane::inside_of_edge(a, b)
-            } else {
-                HalfPlane::inside_of_edge(b, a).flipped()
-            }
-        })
-        .collect()
+    out.clear();
+    out.extend((0..n).map(|i| {
+        let (a, b) = (points[i], points[(i + 1) % n]);
+        if (a.x, a.y) <= (b.x, b.y) {
+            HalfPlane::inside_of_edge(a, b)
+        } else {
+            HalfPlane::inside_of_edge(b, a).flipped()
+        }
+    }));
 }
 
 /// The geometry a fragment keeps: its depth plane and the half-planes of its polygon's edges
@@ -250,10 +252,28 @@ pub struct GeometryScratch {
     rest: Vec<DVec2>,
     tmp: Vec<DVec2>,
     weights: Vec<f64>,
-    covered: Vec<u64>,
 }
 
 impl GeometryScratch {
+    /// Bytes held (the pieces' vertex lists included).
+    pub fn bytes(&self) -> usize {
+        use std::mem::size_of;
+        let lists = |v: &Vec<Vec<DVec2>>| {
+            v.capacity() * size_of::<Vec<DVec2>>()
+                + v.iter()
+                    .map(|p| p.capacity() * size_of::<DVec2>())
+                    .sum::<usize>()
+        };
+        (self.region.capacity() + self.rest.capacity() + self.tmp.capacity()) * size_of::<DVec2>()
+            + self.region_start.capacity() * size_of::<usize>()
+            + self.bounds.capacity() * size_of::<(DVec2, DVec2)>()
+            + self.relation.capacity() * size_of::<Relation>()
+            + lists(&self.pieces)
+            + lists(&self.next)
+            + lists(&self.spare)
+            + self.weights.capacity() * 8
+    }
+
     fn take(&mut self) -> Vec<DVec2> {
         let mut v = self.spare.pop().unwrap_or_default();
         v.clear();
@@ -288,7 +308,7 @@ impl GeometryScratch {
 /// without the general path's lists (`partial_over_full`, equal bit for bit by proptest).
 #[inline]
 pub fn visible_weights<'s>(
-    fragments: &[Fragment],
+    fragments: &[Layer],
     geometry: &[FragmentGeometry],
     filter: Filter,
     center: DVec2,
@@ -327,7 +347,7 @@ pub fn visible_weights<'s>(
 
 /// [`visible_weights`] without the shortcuts: every region clipped, every pair related.
 pub fn visible_weights_plain<'s>(
-    fragments: &[Fragment],
+    fragments: &[Layer],
     geometry: &[FragmentGeometry],
     filter: Filter,
     center: DVec2,
@@ -341,7 +361,7 @@ pub fn visible_weights_plain<'s>(
 /// with `complement`, a full last fragment in front of nothing takes the weight left over
 /// ([`visible_weights`]).
 fn weights_by_clipping<'s>(
-    fragments: &[Fragment],
+    fragments: &[Layer],
     geometry: &[FragmentGeometry],
     filter: Filter,
     center: DVec2,
@@ -639,53 +659,6 @@ fn bounds(points: &[DVec2]) -> (DVec2, DVec2) {
     )
 }
 
-/// Resolves one record geometrically to a linear colour, or says why it cannot: kept
-/// fragments by [`visible_weights`], then the tail by the mask rule (module docs), then the
-/// background with the weight left over.
-#[allow(clippy::too_many_arguments)]
-pub fn resolve(
-    fragments: &[Fragment],
-    geometry: &[FragmentGeometry],
-    masks: &[u64],
-    tail: Option<(&Tail, &[u64])>,
-    samples: &impl SampleWeights,
-    filter: Filter,
-    center: DVec2,
-    budget: usize,
-    exact_f: bool,
-    background: Vec3,
-    s: &mut GeometryScratch,
-) -> Result<Vec3, Fallback> {
-    let weights = visible_weights(fragments, geometry, filter, center, budget, exact_f, s)?;
-    let mut color = Vec3::ZERO;
-    let mut taken = 0.0f64;
-    for (f, &w) in fragments.iter().zip(weights) {
-        color += f.color * w as f32;
-        taken += w;
-    }
-    // ∫h = 1 over the footprint (DESIGN §4).
-    let total = 1.0f64;
-    if let Some((t, tail_mask)) = tail {
-        let wm = samples.weight(tail_mask);
-        if wm > 0.0 {
-            let w = samples.words();
-            s.covered.clear();
-            s.covered.extend_from_slice(tail_mask);
-            for m in masks.chunks_exact(w) {
-                for (c, m) in s.covered.iter_mut().zip(m) {
-                    *c &= !m;
-                }
-            }
-            let weight = (t.coverage.value() * samples.weight(&s.covered) / wm)
-                .min(total - taken)
-                .max(0.0);
-            color += t.color() * weight as f32;
-            taken += weight;
-        }
-    }
-    Ok(color + background * (total - taken) as f32)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -739,8 +712,8 @@ mod tests {
             g1.set_full(d1);
             let f0 = exact::coverage(&points, filter, center) as f32;
             let frags = [
-                Fragment { coverage: f0, ..Fragment::default() },
-                Fragment { coverage: 1.0, full: true, ..Fragment::default() },
+                Layer { coverage: f0, ..Layer::default() },
+                Layer { coverage: 1.0, full: true, ..Layer::default() },
             ];
             let geometry = [g0, g1];
             let (mut a, mut b) = (GeometryScratch::default(), GeometryScratch::default());

@@ -10,13 +10,12 @@
 //!
 //! Visibility of sub-samples is decided front to back by mask words when the depth ranges of
 //! overlapping fragments do not interleave, and per sub-sample with each fragment's depth
-//! plane when they do (interpenetrating surfaces cross inside the pixel). The tail aggregate
-//! resolves last, as one unit; what remains is background.
+//! plane when they do (interpenetrating surfaces cross inside the pixel). The tail
+//! ([`super::tail`]) and the background take what the kept fragments leave ([`super::band`]).
 
 use glam::Vec3;
 
-use super::fragment::Fragment;
-use super::store::Tail;
+use super::fragment::Layer;
 
 /// The sub-sample positions of a mask and the filter weight of each.
 pub trait SampleWeights {
@@ -32,6 +31,11 @@ pub trait SampleWeights {
     fn radius(&self) -> f32;
 }
 
+/// How far the summed `F` of a unit may fall short of the footprint's weight for the unit to
+/// count as covering it: the `f32` rounding of a few fragments' `F`, not a sliver (a
+/// polygon's corner that cuts `10⁻⁵` of the footprint off is not the whole footprint).
+const FULL_TOLERANCE: f64 = 1e-6;
+
 /// Reusable buffers for [`resolve`], so that resolving allocates nothing per record.
 #[derive(Default)]
 pub struct Scratch {
@@ -42,19 +46,24 @@ pub struct Scratch {
     covered: Vec<u64>,
 }
 
-/// Resolves one record to a linear colour. `fragments` are sorted nearest first, `masks`
-/// holds `samples.words()` words per fragment; `per_sample_depth` uses the fragments' depth
-/// planes where depths interleave.
-#[allow(clippy::too_many_arguments)]
+impl Scratch {
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        (self.unit_of.capacity() + self.unit_first.capacity()) * std::mem::size_of::<usize>()
+            + (self.unit_masks.capacity() + self.visible.capacity() + self.covered.capacity()) * 8
+    }
+}
+
+/// Resolves the kept fragments of one record: their colour (Σ weight · colour) and the weight
+/// they take. `fragments` are sorted nearest first, `masks` holds `samples.words()` words per
+/// fragment; `per_sample_depth` uses the fragments' depth planes where depths interleave.
 pub fn resolve(
-    fragments: &[Fragment],
+    fragments: &[Layer],
     masks: &[u64],
-    tail: Option<(&Tail, &[u64])>,
     samples: &impl SampleWeights,
     per_sample_depth: bool,
-    background: Vec3,
     scratch: &mut Scratch,
-) -> Vec3 {
+) -> (Vec3, f64) {
     let w = samples.words();
     let n = fragments.len();
     let mask = |i: usize| &masks[i * w..(i + 1) * w];
@@ -142,8 +151,8 @@ pub fn resolve(
             unit_color += fragments[j].color * share as f32;
         }
         let unit_mask = &scratch.unit_masks[u * w..(u + 1) * w];
-        let full =
-            (samples.weight(unit_mask) - total).abs() < 1e-9 && (unit_f - total).abs() < 1e-4;
+        let full = (samples.weight(unit_mask) - total).abs() < 1e-9
+            && (unit_f - total).abs() < FULL_TOLERANCE;
         let weight = if all_visible {
             unit_f
         } else if full && !interleaved {
@@ -160,23 +169,7 @@ pub fn resolve(
         taken += weight;
     }
 
-    // 4. The tail, as one unit behind every kept fragment; then background.
-    if let Some((t, tail_mask)) = tail {
-        let wm = samples.weight(tail_mask);
-        if wm > 0.0 {
-            scratch.covered.clear();
-            scratch.covered.extend_from_slice(tail_mask);
-            for i in 0..n {
-                for (c, m) in scratch.covered.iter_mut().zip(mask(i)) {
-                    *c &= !m;
-                }
-            }
-            let weight = t.coverage.value() * samples.weight(&scratch.covered) / wm;
-            color += t.color() * weight as f32;
-            taken += weight;
-        }
-    }
-    color + background * (total - taken) as f32
+    (color, taken)
 }
 
 fn disjoint(a: &[u64], b: &[u64]) -> bool {
@@ -189,8 +182,8 @@ fn or_into(dst: &mut [u64], src: &[u64]) {
 
 /// True when two fragments whose masks meet have depth ranges over the footprint that
 /// overlap in the opposite order to their sort order (so the order may flip inside).
-fn depths_interleave(fragments: &[Fragment], masks: &[u64], w: usize, r: f32) -> bool {
-    let range = |f: &Fragment| {
+fn depths_interleave(fragments: &[Layer], masks: &[u64], w: usize, r: f32) -> bool {
+    let range = |f: &Layer| {
         let spread = (f.dz_dx.abs() + f.dz_dy.abs()) * r;
         (f.depth - spread, f.depth + spread)
     };
