@@ -18,8 +18,9 @@ use prefilter::raster::Method;
 use support::{REFERENCE, render, run, screen_at};
 
 /// The smooth (lit, shared-vertex) scenes and the size each is measured at.
-const SMOOTH: [(&str, u32, u32); 4] = [
+const SMOOTH: [(&str, u32, u32); 5] = [
     ("rounded-cube", 128, 128),
+    ("rounded-cube", 256, 256),
     ("crease-mesh", 128, 128),
     ("mesh-field", 192, 108),
     ("gouraud-ramps", 128, 128),
@@ -60,7 +61,8 @@ fn untagged_pixels_cost_on_smooth_scenes() {
         for filter in [Filter::Box, Filter::Tent2] {
             let reference = render(REFERENCE, &scene, filter);
             let mask = tagged(&scene, filter, &TagOptions::DEFAULT);
-            let [tag, untag] = split(&render("records", &scene, filter), &reference, &mask);
+            let records = run("records", &scene, filter);
+            let [tag, untag] = split(&records.image, &reference, &mask);
             let [_, scan] = split(&render("scanline/64", &scene, filter), &reference, &mask);
             println!(
                 "{name} {w}x{h} {filter}: tagged {:.1}% RMSE {:.2e} (max {:.2e}), untagged RMSE {:.2e} (max {:.2e}); scanline/64 on the untagged {:.2e}",
@@ -84,6 +86,17 @@ fn untagged_pixels_cost_on_smooth_scenes() {
                 // (measured 2.1e-5..6.0e-4, 2,600..11,000 times scanline's).
                 assert!(untag.rmse > 1e-5, "{name} {filter}: {}", untag.rmse);
                 assert!(untag.rmse > 100.0 * scan.rmse, "{name} {filter}");
+            }
+            // The tagged pixels integrate the colour over each visible part (c₀·F + ∇c·M):
+            // exact where the records hold every fragment (measured 1.3e-8..2.7e-8). Where
+            // some overflow into the tail, which keeps the centre colour, they are not
+            // (rounded-cube 128² tent2 1.7e-4, 256² 4.1e-6; mesh-field 192×108 7e-5..1.3e-4).
+            println!(
+                "  records: {} overflowing records; tagged RMSE {:.2e}",
+                records.stats.overflows, tag.rmse
+            );
+            if records.stats.overflows == 0 {
+                assert!(tag.rmse < 1e-7, "{name} {filter}: tagged {}", tag.rmse);
             }
         }
     }
@@ -125,8 +138,17 @@ fn tagging_gradient_creases() {
                     assert_eq!(creased, mask);
                     assert_eq!(r.image, base.image);
                 } else if crease == "0" {
-                    // Every lit mesh has creases in its gradient.
+                    // Every lit mesh has creases in its gradient; tagged, they are exact.
                     assert!(creased.count() > mask.count() * 2, "{name} {filter}");
+                    // measured 1,000..130,000 times better, to 3.5e-9..2.8e-8
+                    assert!(untag.rmse < base_untag.rmse / 500.0, "{name} {filter}");
+                }
+                if crease == "0" {
+                    let whole = support::rmse(&r.image, &reference);
+                    println!("{name} {filter} crease=0: RMSE {whole:.2e}");
+                    if r.stats.overflows == 0 {
+                        assert!(whole < 1e-7, "{name} {filter}: {whole}");
+                    }
                 }
             }
         }

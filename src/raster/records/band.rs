@@ -681,11 +681,12 @@ fn resolve_record(
             options.coverage == CoverageMode::Exact,
             &mut rs.geometry,
         ) {
-            Ok(weights) => {
+            Ok(_) => {
                 let mut color = Vec3::ZERO;
                 let mut taken = 0.0f64;
-                for (l, &w) in rs.layers.iter().zip(weights) {
-                    color += l.color * w as f32;
+                let (weights, moments) = rs.geometry.visible();
+                for ((l, &w), &m) in rs.layers.iter().zip(weights).zip(moments) {
+                    color += l.shade(w, m);
                     taken += w;
                 }
                 // ∫h = 1 over the footprint (DESIGN §4).

@@ -5,14 +5,19 @@
 //!   pixel centre, its filtered coverage `F` (§5), its polygon (the index of the polygon's
 //!   [setup](super::setup)) and flags — 16 bytes. Everything that belongs to the polygon
 //!   (depth slopes, tie key, colour plane, surface, edges) is read from the setup, once per
-//!   polygon for the whole image. (The filtered first moments `M = ∫H·(p − c)` that exact
-//!   shading needs are the fragment's own too: two more `f32`, 24 bytes.)
+//!   polygon for the whole image.
 //! - [`Layer`] is what the resolve reads: a kept fragment with the polygon's data filled in
-//!   at the record's pixel, built in the resolve's scratch for one record at a time.
+//!   at the record's pixel, built in the resolve's scratch for one record at a time. Where
+//!   the polygon's colour varies (Gouraud, vertex colours, lighting) it also carries the
+//!   colour's gradient and the fragment's filtered first moments `M = ∫H·(p − c)` about the
+//!   pixel centre (DESIGN §7, "Shading"), taken when the layer is built: a visible part of
+//!   weight `w` and moment `m` then contributes `c(c)·w + ∇c·m` ([`Layer::shade`]), exact for
+//!   the affine colour. Only kept fragments of records that are resolved pay for them, and
+//!   the stored fragment stays 16 bytes.
 //!
 //! Also the order of fragments in a record and the tail's order-independent sums.
 
-use glam::Vec3;
+use glam::{DVec2, Vec3};
 
 use crate::ordered::ordered_bits;
 
@@ -57,9 +62,34 @@ pub struct Layer {
     pub full: bool,
     /// Surface (mesh) id.
     pub surface: u32,
+    /// The colour's gradient per pixel, `[∂c/∂x, ∂c/∂y]`: zero for a flat or textured colour,
+    /// whose moments are not taken.
+    pub gradient: [Vec3; 2],
+    /// The fragment's filtered first moment about the pixel centre, `M = ∫H·(p − c)`: zero
+    /// when the gradient is, or when the polygon covers the footprint.
+    pub moment: DVec2,
 }
 
 impl Layer {
+    /// Whether the colour varies over the polygon (the moments are kept).
+    #[inline]
+    pub fn is_shaded(&self) -> bool {
+        self.gradient != [Vec3::ZERO; 2]
+    }
+
+    /// The colour integrated over a visible part of the fragment of filtered weight `w` and
+    /// first moment `m` about the pixel centre: `c(c)·w + ∇c·m`, exact for the affine colour
+    /// (`c(c)·w` for a flat one).
+    #[inline]
+    pub fn shade(&self, w: f64, m: DVec2) -> Vec3 {
+        let flat = self.color * w as f32;
+        if self.is_shaded() {
+            flat + self.gradient[0] * m.x as f32 + self.gradient[1] * m.y as f32
+        } else {
+            flat
+        }
+    }
+
     /// Depth at offset `(dx, dy)` from the pixel centre.
     #[inline]
     pub fn depth_at(&self, dx: f32, dy: f32) -> f32 {

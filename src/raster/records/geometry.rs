@@ -36,6 +36,12 @@
 //! a full last fragment that everything else is in front of takes `1 − Σ` of the others'
 //! weights instead of its pieces' integrals (the same region; [`visible_weights`]).
 //!
+//! **Shading.** Beside each weight, the first moment of the same visible region about the
+//! pixel centre ([`GeometryScratch::visible`]) for fragments whose colour varies
+//! ([`Layer::is_shaded`]): the pieces' own moments ([`moments`]), the fragment's where it keeps
+//! its `F`, and minus the others' where a full fragment takes the rest (the footprint's first
+//! moment is zero), so the resolve is exact for affine colour.
+//!
 //! **Near-parallel and coincident edges** (the rule that keeps pieces from overlapping):
 //! vertices are classified by the exact sign of the half-plane (no tolerance), with points on
 //! the line belonging to both sides, so a clip splits a piece into two polygons that share
@@ -56,6 +62,7 @@ use glam::DVec2;
 
 use super::fragment::Layer;
 use crate::coverage::exact;
+use crate::coverage::moments::moments;
 use crate::filter::Filter;
 use crate::geometry::Plane;
 use crate::geometry::clip::{self, HalfPlane};
@@ -252,6 +259,7 @@ pub struct GeometryScratch {
     rest: Vec<DVec2>,
     tmp: Vec<DVec2>,
     weights: Vec<f64>,
+    moments: Vec<DVec2>,
 }
 
 impl GeometryScratch {
@@ -272,6 +280,14 @@ impl GeometryScratch {
             + lists(&self.next)
             + lists(&self.spare)
             + self.weights.capacity() * 8
+            + self.moments.capacity() * size_of::<DVec2>()
+    }
+
+    /// The weights the last [`visible_weights`] gave and, beside them, the first moments
+    /// about the pixel centre of the same visible regions (zero for a fragment that is not
+    /// shaded).
+    pub fn visible(&self) -> (&[f64], &[DVec2]) {
+        (&self.weights, &self.moments)
     }
 
     fn take(&mut self) -> Vec<DVec2> {
@@ -321,11 +337,14 @@ pub fn visible_weights<'s>(
         && g.planes().len() <= 1
     {
         s.weights.clear();
-        s.weights.push(if g.is_empty() {
-            0.0
+        s.moments.clear();
+        let (w, m) = if g.is_empty() {
+            (0.0, DVec2::ZERO)
         } else {
-            f64::from(f.coverage)
-        });
+            (f64::from(f.coverage), f.moment)
+        };
+        s.weights.push(w);
+        s.moments.push(m);
         return Ok(&s.weights);
     }
     if exact_f
@@ -334,11 +353,17 @@ pub fn visible_weights<'s>(
         && g1.is_full()
     {
         let footprint = footprint_of(filter, center);
-        if let Some(w) =
+        if let Some((w, rest)) =
             partial_over_full([f0.coverage, f1.coverage], [g0, g1], filter, footprint, s)
         {
             s.weights.clear();
             s.weights.extend_from_slice(&w);
+            // The partial one keeps its moment where it keeps its F; the full one takes the
+            // rest of the footprint, whose moment is minus the partial one's.
+            let m0 = if w[0] == 0.0 { DVec2::ZERO } else { f0.moment };
+            let m1 = if rest { -m0 } else { f1.moment };
+            s.moments.clear();
+            s.moments.extend_from_slice(&[m0, m1]);
             return Ok(&s.weights);
         }
     }
@@ -406,12 +431,14 @@ fn weights_by_clipping<'s>(
 
     // Visible pieces of each fragment: its region minus the parts of others nearer than it.
     s.weights.clear();
+    s.moments.clear();
     let mut made = 0usize;
     for j in 0..n {
         let own = geometry[j].planes();
         let (r0, r1) = (s.region_start[j], s.region_start[j + 1]);
         if r1 - r0 < 3 {
             s.weights.push(0.0);
+            s.moments.push(DVec2::ZERO);
             continue;
         }
         // Nothing nearer overlaps: the fragment keeps its F (as `touched` false would).
@@ -421,6 +448,7 @@ fn weights_by_clipping<'s>(
         });
         if !overlapped {
             s.weights.push(f64::from(fragments[j].coverage));
+            s.moments.push(fragments[j].moment);
             continue;
         }
         if complement
@@ -433,6 +461,8 @@ fn weights_by_clipping<'s>(
             })
         {
             s.weights.push(rest_of_footprint(&s.weights, filter));
+            let taken: DVec2 = s.moments.iter().sum();
+            s.moments.push(-taken);
             continue;
         }
         let mut first = s.take();
@@ -466,15 +496,25 @@ fn weights_by_clipping<'s>(
                 break;
             }
         }
-        let weight = if touched {
-            pieces
+        let (weight, moment) = if touched {
+            let weight = pieces
                 .iter()
                 .map(|p| exact::coverage(p, filter, center))
-                .sum()
+                .sum();
+            let moment = if fragments[j].is_shaded() {
+                pieces
+                    .iter()
+                    .map(|p| moments(p, filter, center).moment)
+                    .sum()
+            } else {
+                DVec2::ZERO
+            };
+            (weight, moment)
         } else {
-            f64::from(fragments[j].coverage)
+            (f64::from(fragments[j].coverage), fragments[j].moment)
         };
         s.weights.push(weight);
+        s.moments.push(moment);
         s.spare.append(&mut pieces);
         s.pieces = pieces;
     }
@@ -571,14 +611,15 @@ fn rest_of_footprint(weights: &[f64], filter: Filter) -> f64 {
 /// [`weights_by_clipping`] with the complement for the commonest record after a lone one: a
 /// partial fragment `g0` (coverage `f0`) over a full one `g1` (`f1`). The same region, bounds
 /// and relation, by the same operations, without the general path's lists; `None` where that
-/// path would cut pieces (the two depth planes cross, or the full fragment is nearer).
+/// path would cut pieces (the two depth planes cross, or the full fragment is nearer). The
+/// flag says whether the full fragment took the rest of the footprint.
 fn partial_over_full(
     [f0, f1]: [f32; 2],
     [g0, g1]: [&FragmentGeometry; 2],
     filter: Filter,
     footprint: [DVec2; 4],
     s: &mut GeometryScratch,
-) -> Option<[f64; 2]> {
+) -> Option<([f64; 2], bool)> {
     region_into(g0, footprint, &mut s.rest, &mut s.tmp);
     let r0 = &s.rest;
     // The full fragment's region is the footprint, whose bounds are its corners'.
@@ -588,8 +629,8 @@ fn partial_over_full(
         // Nothing of one overlaps the other — always so when the partial region is empty (a
         // clip leaves none or at least three vertices; empty bounds overlap nothing): both
         // keep F.
-        (Relation::None, Relation::None) => Some([w0, f64::from(f1)]),
-        (Relation::Front, Relation::None) => Some([w0, rest_of_footprint(&[w0], filter)]),
+        (Relation::None, Relation::None) => Some(([w0, f64::from(f1)], false)),
+        (Relation::Front, Relation::None) => Some(([w0, rest_of_footprint(&[w0], filter)], true)),
         _ => None,
     }
 }
@@ -720,7 +761,7 @@ mod tests {
             let general = weights_by_clipping(&frags, &geometry, filter, center, 256, true, &mut b)
                 .map(<[f64]>::to_vec);
             let fast = partial_over_full([f0, 1.0], [&g0, &g1], filter, footprint_of(filter, center), &mut a);
-            if let Some(fast) = fast {
+            if let Some((fast, _)) = fast {
                 let general = general.clone().unwrap();
                 prop_assert_eq!(fast.map(f64::to_bits).to_vec(), general.iter().map(|w| w.to_bits()).collect::<Vec<_>>());
             }

@@ -57,8 +57,8 @@ use super::bands::{
 };
 use super::edges::SampleLattice;
 use super::{Phase, RenderStats, Rendered, Renderer};
-use crate::coverage::MaskCoverage;
 use crate::coverage::tiler::dilated_pixels;
+use crate::coverage::{CoverageMode, MaskCoverage};
 use crate::filter::Filter;
 use crate::geometry::ScreenScene;
 use crate::geometry::adjacency::Adjacency;
@@ -245,6 +245,7 @@ impl RecordsOptions {
                 r,
                 lookup,
             )
+            .with_shading((options.coverage == CoverageMode::Exact).then_some(filter))
         });
 
         let full_mask = masks.full_mask();

@@ -8,12 +8,16 @@
 //!   exactly the weight left over (`1 − Σ` of the nearer weights): a surface behind an edge;
 //! - otherwise it takes `F` times the weighted fraction of its mask left visible.
 //!
+//! A shaded fragment's first moment `M` ([`Layer::shade`]) is scaled by the same fraction
+//! (exact where it is wholly visible, an estimate where it is partly hidden); a lone surface
+//! over the whole footprint behind the others takes minus the moment of what they took.
+//!
 //! Visibility of sub-samples is decided front to back by mask words when the depth ranges of
 //! overlapping fragments do not interleave, and per sub-sample with each fragment's depth
 //! plane when they do (interpenetrating surfaces cross inside the pixel). The tail
 //! ([`super::tail`]) and the background take what the kept fragments leave ([`super::band`]).
 
-use glam::Vec3;
+use glam::{DVec2, Vec3};
 
 use super::fragment::Layer;
 
@@ -125,30 +129,38 @@ pub fn resolve(
     // 3. Weights, unit by unit in order of their nearest member.
     let total = samples.total();
     let mut taken = 0.0f64;
+    // The first moment of what the units taken so far cover (exact shading, see below).
+    let mut taken_moment = DVec2::ZERO;
     let mut color = Vec3::ZERO;
     for (u, &first) in scratch.unit_first.iter().enumerate() {
         let mut unit_f = 0.0f64;
         let mut unit_color = Vec3::ZERO;
+        let mut unit_moment = DVec2::ZERO;
         let mut share_sum = 0.0f64;
         let mut all_visible = true;
+        let mut members = 0;
         for j in (first..n).filter(|&j| scratch.unit_of[j] == u) {
             let m = mask(j);
             let v = &scratch.visible[j * w..(j + 1) * w];
             let f = f64::from(fragments[j].coverage);
             unit_f += f;
-            let share = if m == v {
-                f
+            members += 1;
+            // The visible fraction scales `F` and the first moment alike.
+            let (share, moment) = if m == v {
+                (f, fragments[j].moment)
             } else {
                 all_visible = false;
                 let wm = samples.weight(m);
                 if wm == 0.0 {
-                    0.0
+                    (0.0, DVec2::ZERO)
                 } else {
-                    f * samples.weight(v) / wm
+                    let fraction = samples.weight(v) / wm;
+                    (f * fraction, fragments[j].moment * fraction)
                 }
             };
             share_sum += share;
-            unit_color += fragments[j].color * share as f32;
+            unit_moment += moment;
+            unit_color += fragments[j].shade(share, moment);
         }
         let unit_mask = &scratch.unit_masks[u * w..(u + 1) * w];
         let full = (samples.weight(unit_mask) - total).abs() < 1e-9
@@ -160,13 +172,21 @@ pub fn resolve(
         } else {
             share_sum
         };
-        if share_sum != 0.0 {
+        let behind = full && !interleaved && !all_visible;
+        if behind && members == 1 && fragments[first].is_shaded() {
+            // One surface over the whole footprint behind the units taken: what they leave,
+            // whose first moment is minus theirs (the whole footprint's is zero).
+            unit_moment = -taken_moment;
+            color += fragments[first].shade(weight, unit_moment);
+        } else if share_sum != 0.0 {
             color += unit_color * (weight / share_sum) as f32;
+            unit_moment *= weight / share_sum;
         } else if weight != 0.0 {
             // Hidden at every sub-sample yet an exact remainder is left: nearest member's colour.
             color += fragments[first].color * weight as f32;
         }
         taken += weight;
+        taken_moment += unit_moment;
     }
 
     (color, taken)

@@ -5,12 +5,14 @@
 //! slice, allocating nothing). A [`Fragment`](super::fragment::Fragment) names its setup; the resolve fills in
 //! the rest from here ([`Setups::layer`]).
 
-use glam::DVec2;
+use glam::{DVec2, DVec3, Vec3};
 use rayon::prelude::*;
 
 use super::fragment::{Fragment, Layer, OrderKey};
 use super::options::DepthMode;
 use crate::coverage::Coverage;
+use crate::coverage::moments::moments;
+use crate::filter::Filter;
 use crate::geometry::clip::HalfPlane;
 use crate::geometry::{Plane, ScreenScene};
 use crate::raster::ties::{tie_key, tie_order_keyed};
@@ -63,6 +65,9 @@ pub struct Setups {
     setup_of: Vec<u32>,
     /// How the polygons' textures are looked up over a pixel's footprint.
     lookup: Lookup,
+    /// The filter whose first moments the layers of shaded polygons take
+    /// ([`Setups::with_shading`]); none: every layer keeps the centre colour.
+    shading: Option<Filter>,
 }
 
 impl Setups {
@@ -135,7 +140,16 @@ impl Setups {
             points,
             setup_of,
             lookup,
+            shading: None,
         }
+    }
+
+    /// The setups, whose layers take the first moments of `filter` where their polygon's
+    /// colour varies (untextured): exact shading ([`Layer::shade`]). With exact coverage only:
+    /// approximate `F` (tables, masks) keep the centre colour.
+    pub fn with_shading(mut self, filter: Option<Filter>) -> Self {
+        self.shading = filter;
+        self
     }
 
     /// The setup number of scene polygon `polygon` (it must have one).
@@ -198,6 +212,24 @@ impl Setups {
     #[inline]
     pub fn layer(&self, scene: &ScreenScene, frag: &Fragment, c: DVec2) -> Layer {
         let s = self.get(frag.setup);
+        let poly = &scene.polygons[s.polygon as usize];
+        let (gradient, moment) = match self.shading {
+            Some(filter) if poly.textures.is_none() && !poly.color.is_constant() => {
+                let p = &poly.color;
+                let gradient = [
+                    DVec3::new(p.r.a, p.g.a, p.b.a).as_vec3(),
+                    DVec3::new(p.r.b, p.g.b, p.b.b).as_vec3(),
+                ];
+                // A polygon over the whole footprint has M = 0 (the kernels are symmetric).
+                let moment = if frag.is_full() {
+                    DVec2::ZERO
+                } else {
+                    moments(self.points(frag.setup), filter, c).moment
+                };
+                (gradient, moment)
+            }
+            _ => ([Vec3::ZERO; 2], DVec2::ZERO),
+        };
         Layer {
             depth: frag.depth,
             dz_dx: s.dz[0],
@@ -206,6 +238,8 @@ impl Setups {
             coverage: frag.coverage,
             full: frag.is_full(),
             surface: s.surface,
+            gradient,
+            moment,
         }
     }
 
